@@ -1,0 +1,1 @@
+"""reactionless: image-space RRT planning of reactionless visual servoing."""

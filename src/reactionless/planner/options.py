@@ -1,0 +1,144 @@
+"""Options of the image-space RRT (paper Section III, Algorithm 1; DESIGN section 5)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Literal
+
+from reactionless.errors import OptionsError
+
+__all__ = ["PlannerOptions"]
+
+FeatureUpdate = Literal["measured", "integrated"]
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Every knob of the planner, with its unit. Validated on construction.
+
+    Feature distances are taken in *scaled* feature units: centroid and corner coordinates in
+    pixels, the area divided by ``2 sqrt(a_d)`` (so that one unit is about one pixel of change of
+    the target's side length). Rates are in scaled units per second.
+
+    Attributes:
+        goal_bias_period: ``k``: every k-th iteration the random goal is ``s_d`` (paper: 20).
+        radius: ``r``: stop when ``|s_new - s_d| < r`` [scaled px] (paper: 1).
+        alpha_deg: half angle of the direction-criterion cone (eq. 1) [deg], in (0, 180].
+        direction_criterion: apply eq. 1 (off: every node is a candidate; the Fig. 5 ablation).
+        gain: ``lambda`` of the exponential error law in eq. 3 [1/s].
+        beta: fraction of the velocity correction applied per step (eq. 3), in (0, 1].
+        a_bound: upper bound ``a_bound`` on ``delta`` in eq. 3 [scaled px/s per step]; the
+            feature acceleration is at most ``beta * a_bound / dt`` [scaled px/s^2].
+        dt: time step of one extension [s].
+        mu_min: lower bound of the singularity index (eq. 9) [(kg m^2)^3]; 0 disables it.
+        joint_margin: joint angles must stay this far inside the model's limits [rad].
+        image_margin: corners must stay this far inside the image border [px].
+        max_iterations: iteration budget (the loop count of Algorithm 1).
+        time_limit: wall-time budget [s]; ``math.inf`` for none.
+        goal_extensions_per_node: how often one node may parent a goal-biased extension (the
+            goal-biased extension is deterministic, so repeating it only duplicates a child;
+            DESIGN section 5). 0 means unlimited (the paper as printed).
+        feature_update: ``"measured"`` stores the features seen at the new configuration;
+            ``"integrated"`` stores the paper's ``s_p + s_dot dt``.
+        settle: after reaching the radius, continue the goal-directed law until the robot is at
+            rest (bring the final segment to rest).
+        settle_joint_velocity: settling stops when every arm's joint-rate norm is below this
+            [rad/s] ...
+        settle_error: ... and the scaled feature error is below this [scaled px].
+        settle_max_steps: at most this many settling steps.
+    """
+
+    goal_bias_period: int = 20
+    radius: float = 1.0
+    alpha_deg: float = 60.0
+    direction_criterion: bool = True
+    gain: float = 1.0
+    beta: float = 0.5
+    a_bound: float = 20.0
+    dt: float = 0.1
+    mu_min: float = 0.0
+    joint_margin: float = 0.0
+    image_margin: float = 0.0
+    max_iterations: int = 20_000
+    time_limit: float = 120.0
+    goal_extensions_per_node: int = 1
+    feature_update: FeatureUpdate = "measured"
+    settle: bool = True
+    settle_joint_velocity: float = 1e-4
+    settle_error: float = 0.1
+    settle_max_steps: int = 2000
+
+    def __post_init__(self) -> None:
+        def need(cond: bool, name: str, what: str) -> None:
+            if not cond:
+                raise OptionsError(f"planner option {name} = {getattr(self, name)!r}: {what}")
+
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) and math.isnan(v):
+                raise OptionsError(f"planner option {f.name} is NaN")
+        need(_is_int(self.goal_bias_period) and self.goal_bias_period >= 1,
+             "goal_bias_period", "expected an integer k >= 1")
+        need(_pos(self.radius), "radius", "expected a finite number > 0")
+        need(_num(self.alpha_deg) and 0 < self.alpha_deg <= 180, "alpha_deg", "expected 0 < alpha <= 180")
+        need(isinstance(self.direction_criterion, bool), "direction_criterion", "expected true/false")
+        need(_pos(self.gain), "gain", "expected a finite number > 0 [1/s]")
+        need(_num(self.beta) and 0 < self.beta <= 1, "beta", "expected 0 < beta <= 1")
+        need(_pos(self.a_bound), "a_bound", "expected a finite number > 0")
+        need(_pos(self.dt), "dt", "expected a finite number > 0 [s]")
+        need(_num(self.mu_min) and math.isfinite(self.mu_min) and self.mu_min >= 0, "mu_min", "expected a finite number >= 0")
+        need(_num(self.joint_margin) and math.isfinite(self.joint_margin) and self.joint_margin >= 0, "joint_margin", "expected >= 0 [rad]")
+        need(_num(self.image_margin) and math.isfinite(self.image_margin) and self.image_margin >= 0, "image_margin", "expected >= 0 [px]")
+        need(_is_int(self.max_iterations) and self.max_iterations >= 1, "max_iterations", "expected an integer >= 1")
+        need(_num(self.time_limit) and self.time_limit > 0, "time_limit", "expected a number > 0 [s]")
+        need(_is_int(self.goal_extensions_per_node) and self.goal_extensions_per_node >= 0,
+             "goal_extensions_per_node", "expected an integer >= 0")
+        need(self.feature_update in ("measured", "integrated"), "feature_update", 'expected "measured" or "integrated"')
+        need(isinstance(self.settle, bool), "settle", "expected true/false")
+        need(_pos(self.settle_joint_velocity), "settle_joint_velocity", "expected > 0 [rad/s]")
+        need(_pos(self.settle_error), "settle_error", "expected > 0")
+        need(_is_int(self.settle_max_steps) and self.settle_max_steps >= 0, "settle_max_steps", "expected an integer >= 0")
+
+    @property
+    def alpha(self) -> float:
+        """Cone half angle [rad]."""
+        return math.radians(self.alpha_deg)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON form (``inf`` time limit as ``None``)."""
+        d = asdict(self)
+        if math.isinf(d["time_limit"]):
+            d["time_limit"] = None
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PlannerOptions:
+        """Build from a mapping (a scenario's ``[planner]`` table); unknown keys are an error."""
+        import difflib
+
+        names = [f.name for f in fields(cls)]
+        for key in data:
+            if key not in names:
+                close = difflib.get_close_matches(key, names, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise OptionsError(f"unknown planner option {key!r}{hint}")
+        kw = dict(data)
+        if kw.get("time_limit", 0) is None:
+            kw["time_limit"] = math.inf
+        for f in fields(cls):
+            if f.name in kw and f.type == "float" and _is_int(kw[f.name]):
+                kw[f.name] = float(kw[f.name])
+        return cls(**kw)
+
+
+def _is_int(v: object) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _num(v: object) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _pos(v: object) -> bool:
+    return _num(v) and math.isfinite(v) and v > 0  # type: ignore[arg-type]

@@ -1,0 +1,130 @@
+"""Typed results of a planning run: outcome, trajectory, statistics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["Outcome", "PlanStats", "Trajectory", "PlanResult"]
+
+Status = Literal["success", "failure", "interrupted"]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """``status`` is ``"success"``, ``"failure"`` or ``"interrupted"``; ``reason`` says why."""
+
+    status: Status
+    reason: str
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """The backtracked path, one row per sample, time-ordered (row 0: the start, at rest).
+
+    Velocities follow a zero-order hold: row ``i`` holds the velocity applied over
+    ``(t_{i-1}, t_i]``, computed at configuration ``q_{i-1}``, so that
+    ``q_i = integrate(q_{i-1}, v_i dt)``.
+
+    Attributes:
+        time: (N,) [s].
+        q: (N, nq) configurations (Pinocchio free-flyer form).
+        v: (N, nv) velocities: base twist ``[v; w]`` in the base frame [m/s, rad/s], joint rates.
+        features: (N, m) features measured at each sample [px, px^2].
+        feature_velocities: (N, m) planned feature rates of each sample [px/s, px^2/s].
+        mu: (N,) singularity index at each sample [(kg m^2)^3].
+        settle_from: index of the first settling sample (N when there is none).
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    features: np.ndarray
+    feature_velocities: np.ndarray
+    mu: np.ndarray
+    settle_from: int
+
+    def __len__(self) -> int:
+        return int(self.time.shape[0])
+
+    @property
+    def joint_positions(self) -> np.ndarray:
+        return self.q[:, 7:]
+
+    @property
+    def joint_velocities(self) -> np.ndarray:
+        return self.v[:, 6:]
+
+    def base_rotations(self) -> np.ndarray:
+        """(N, 3, 3) world-from-base rotations."""
+        return np.array([pin.Quaternion(qi[3:7]).toRotationMatrix() for qi in self.q])
+
+    def base_velocities_world(self) -> tuple[np.ndarray, np.ndarray]:
+        """Base linear and angular velocity in world axes [m/s], [rad/s]: the twist of row i is
+        expressed in the base frame of ``q_{i-1}`` (where it was computed)."""
+        R = self.base_rotations()
+        Rprev = np.concatenate([R[:1], R[:-1]])
+        lin = np.einsum("nij,nj->ni", Rprev, self.v[:, :3])
+        ang = np.einsum("nij,nj->ni", Rprev, self.v[:, 3:6])
+        return lin, ang
+
+
+@dataclass(frozen=True)
+class PlanStats:
+    """Per-run statistics.
+
+    Attributes:
+        iterations: loop count of Algorithm 1 (every iteration, accepted or not).
+        nodes: nodes in the tree (root and settling nodes included).
+        wall_time_s: planning wall time [s].
+        rejections: rejected extensions by cause (joint_limit, singularity, field_of_view,
+            numerical) and iterations without an admissible parent (no_parent).
+        root_only: iterations in which the direction criterion left only the root.
+        goal_iterations: goal-biased iterations.
+        settle_steps: samples added by the settling phase.
+        best_distance: smallest distance of a node to the goal [scaled px].
+        max_feature_drift: largest |integrated - measured| features at a node [scaled px].
+        min_mu: smallest singularity index on the returned path.
+    """
+
+    iterations: int
+    nodes: int
+    wall_time_s: float
+    rejections: dict[str, int]
+    root_only: int
+    goal_iterations: int
+    settle_steps: int
+    best_distance: float
+    max_feature_drift: float
+    min_mu: float
+
+    def to_dict(self) -> dict[str, Any]:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """Everything a run returns. Failure is a result, never an exception: on failure the
+    trajectory leads to the best node reached."""
+
+    outcome: Outcome
+    trajectory: Trajectory
+    stats: PlanStats
+    desired_features: np.ndarray
+    feature_names: tuple[str, ...]
+    feature_scale: np.ndarray
+    seed: int | None
+    tree: dict[str, np.ndarray] = field(repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.outcome.success

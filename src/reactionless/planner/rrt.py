@@ -1,0 +1,294 @@
+"""The image-space RRT for reactionless visual servoing (paper Algorithm 1, DESIGN section 5).
+
+Each iteration: a random goal ``s_r`` (every ``k``-th iteration the desired features ``s_d``),
+the parent by the direction and distance criteria (eqs. 1, 2), a new feature velocity by the
+local planner (eq. 3), joint rates by the reactionless law at the parent (eq. 7) and the base
+twist from zero momentum (eq. 8), one step ``dt`` of integration, then the constraints (joint
+limits, singularity index, field of view, finite numbers). The run stops when a new node is within
+``r`` of ``s_d`` (then settles to rest and backtracks), or at a budget (failure with the best node
+reached), or when asked to stop (interrupted).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from reactionless.errors import NumericalError, ReactionlessError
+from reactionless.planner.criteria import select_parent
+from reactionless.planner.local_planner import local_plan
+from reactionless.planner.options import PlannerOptions
+from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
+from reactionless.planner.sampling import FeatureSampler
+from reactionless.planner.tree import Tree
+from reactionless.servo import EyeInHandSystem, SystemState
+
+__all__ = ["ImageSpaceRRT", "Progress", "feature_scale", "REJECTION_CAUSES"]
+
+REJECTION_CAUSES = ("joint_limit", "singularity", "field_of_view", "numerical", "no_parent")
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Reported to the progress callback every ``progress_every`` iterations."""
+
+    iterations: int
+    nodes: int
+    best_distance: float
+    elapsed_s: float
+    max_iterations: int
+
+
+def feature_scale(system: EyeInHandSystem, s_d: np.ndarray) -> np.ndarray:
+    """Per-feature scale ``S`` (m,): 1 for centroid and corner coordinates [px], and
+    ``1 / (2 sqrt(a_d))`` for each camera's area [px^2] so that scaled units are about one pixel
+    of image motion (DESIGN section 5)."""
+    S = np.ones(system.m)
+    for sl in system.camera_slices():
+        idx = sl.start + 2
+        S[idx] = 1.0 / (2.0 * math.sqrt(max(float(s_d[idx]), 1e-12)))
+    return S
+
+
+class ImageSpaceRRT:
+    """Plans a reactionless visual-servoing path for an :class:`EyeInHandSystem`."""
+
+    def __init__(self, system: EyeInHandSystem, options: PlannerOptions | None = None):
+        self.system = system
+        self.options = options or PlannerOptions()
+        robot = system.robot
+        o = self.options
+        self._lower = robot.lower + o.joint_margin
+        self._upper = robot.upper - o.joint_margin
+
+    # -- constraints ----------------------------------------------------------------------------
+    def check(self, st: SystemState) -> str | None:
+        """Name of the first violated constraint at an evaluated state, or ``None``."""
+        theta = st.robot.q[7:]
+        if np.any(theta < self._lower) or np.any(theta > self._upper):
+            return "joint_limit"
+        margin = self.options.image_margin
+        for m, o in zip(self.system.mounts, st.observations, strict=True):
+            if not o.visible or not bool(np.all(m.camera.contains(o.corners_px, margin))):
+                return "field_of_view"
+        if not (np.isfinite(st.law.mu) and np.all(np.isfinite(st.features))):
+            return "numerical"
+        if st.law.mu < self.options.mu_min or not st.law.regular:
+            return "singularity"
+        return None
+
+    # -- planning -------------------------------------------------------------------------------
+    def plan(
+        self,
+        q_init: np.ndarray,
+        s_d: np.ndarray,
+        seed: int | np.random.Generator | None = 0,
+        progress: Callable[[Progress], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+        progress_every: int = 100,
+    ) -> PlanResult:
+        """Run Algorithm 1 from ``q_init`` (at rest) to the desired features ``s_d``.
+
+        ``seed`` seeds a ``numpy.random.Generator`` (or is one); the same seed gives the same
+        plan. Never raises for planning failures: the outcome says what happened.
+        """
+        t0 = time.perf_counter()
+        o = self.options
+        sys_ = self.system
+        robot = sys_.robot
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        seed_value = None if isinstance(seed, np.random.Generator) else seed
+        s_d = np.asarray(s_d, dtype=float)
+        S = feature_scale(sys_, s_d)
+        z_d = S * s_d
+        rej = dict.fromkeys(REJECTION_CAUSES, 0)
+        counters = {"root_only": 0, "goal": 0, "settle": 0}
+        tree = Tree(sys_.m, robot.nq, robot.n_joints)
+
+        def finish(outcome: Outcome, last: int, iterations: int) -> PlanResult:
+            return self._result(outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed_value)
+
+        # root
+        try:
+            st0 = sys_.evaluate(np.asarray(q_init, dtype=float))
+        except ReactionlessError as exc:
+            root_state = None
+            reason = f"invalid start: {exc}"
+        else:
+            root_state = st0
+            bad = self.check(st0)
+            reason = f"invalid start: {bad.replace('_', ' ')} constraint violated" if bad else ""
+        if root_state is None or reason:
+            if root_state is None:
+                return self._trivial(q_init, s_d, S, Outcome("failure", reason), t0, seed_value)
+            tree.add(-1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu)
+            return finish(Outcome("failure", reason), 0, 0)
+        if not np.all(np.isfinite(s_d)) or s_d.shape != (sys_.m,):
+            tree.add(-1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu)
+            return finish(Outcome("failure", "invalid goal: desired features must be finite"), 0, 0)
+        tree.add(-1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu)
+        sampler = FeatureSampler(
+            [m.camera for m in sys_.mounts],
+            list(st0.observations),
+            [s_d[sl] for sl in sys_.camera_slices()],
+            o.image_margin,
+        )
+        best = 0
+        best_d = float(np.linalg.norm(tree.z[0] - z_d))
+        if best_d < o.radius:
+            return finish(Outcome("success", "start already within the radius of the goal"), 0, 0)
+        cos_alpha = math.cos(o.alpha) if o.direction_criterion else None
+        limit_goal = o.goal_extensions_per_node
+        it = 0
+        goal_node = -1
+        outcome: Outcome | None = None
+        while True:
+            if it >= o.max_iterations:
+                outcome = Outcome("failure", f"iteration budget exhausted ({o.max_iterations} iterations)")
+                break
+            elapsed = time.perf_counter() - t0
+            if elapsed >= o.time_limit:
+                outcome = Outcome("failure", f"time budget exhausted ({o.time_limit:g} s)")
+                break
+            if should_stop is not None and should_stop():
+                outcome = Outcome("interrupted", f"interrupted after {it} iterations")
+                break
+            if progress is not None and it % progress_every == 0:
+                progress(Progress(it, tree.size, best_d, elapsed, o.max_iterations))
+            it += 1
+            goal = it % o.goal_bias_period == 0
+            if goal:
+                counters["goal"] += 1
+                z_r = z_d
+            else:
+                z_r = S * sampler.sample(rng)
+            n = tree.size
+            exclude = tree.goal_ext[:n] >= limit_goal if (goal and limit_goal > 0) else None
+            choice = select_parent(tree.z[:n], tree.parent[:n], z_r, cos_alpha, exclude)
+            if choice.root_only:
+                counters["root_only"] += 1
+            if choice.index < 0:
+                rej["no_parent"] += 1
+                continue
+            p = choice.index
+            if goal:
+                tree.goal_ext[p] += 1
+            node, cause = self._extend(tree, p, z_r, S)
+            if node < 0:
+                rej[cause] += 1
+                continue
+            d = float(np.linalg.norm(tree.z[node] - z_d))
+            if d < best_d:
+                best, best_d = node, d
+            if d < o.radius:
+                goal_node = node
+                break
+        if goal_node >= 0:
+            last = self._settle(tree, goal_node, z_d, S, counters) if o.settle else goal_node
+            return finish(Outcome("success", f"reached the goal radius after {it} iterations"), last, it)
+        assert outcome is not None
+        return finish(outcome, best, it)
+
+    def _extend(self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray) -> tuple[int, str]:
+        """Extend the tree from node ``p`` towards ``z_r``; returns ``(node, "")`` or
+        ``(-1, cause)``."""
+        o = self.options
+        zdot = local_plan(tree.z[p], tree.zdot[p], z_r, o.gain, o.beta, o.a_bound)
+        sdot = zdot / S
+        theta_dot = tree.J_r[p] @ sdot
+        v = np.concatenate([tree.B_r[p] @ sdot, theta_dot])
+        if not np.all(np.isfinite(v)):
+            return -1, "numerical"
+        q_new = self.system.robot.integrate(tree.q[p], v, o.dt)
+        theta = q_new[7:]
+        if np.any(theta < self._lower) or np.any(theta > self._upper):
+            return -1, "joint_limit"
+        try:
+            st = self.system.evaluate(q_new)
+        except NumericalError:
+            return -1, "numerical"
+        cause = self.check(st)
+        if cause:
+            return -1, cause
+        z_meas = S * st.features
+        z_int = tree.z[p] + zdot * o.dt
+        z_store = z_meas if o.feature_update == "measured" else z_int
+        drift = float(np.linalg.norm(z_int - z_meas))
+        return tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift), ""
+
+    def _settle(self, tree: Tree, node: int, z_d: np.ndarray, S: np.ndarray, counters: dict) -> int:
+        """Continue the goal-directed law from ``node`` until the robot is at rest (DESIGN §5)."""
+        o = self.options
+        arms = self.system.robot.arm_joints
+        for _ in range(o.settle_max_steps):
+            if self._at_rest(tree, node, z_d, S, arms):
+                break
+            child, _cause = self._extend(tree, node, z_d, S)
+            if child < 0:
+                break  # keep the last valid node; the summary reports the final rates
+            node = child
+            counters["settle"] += 1
+        return node
+
+    def _at_rest(self, tree: Tree, node: int, z_d: np.ndarray, S: np.ndarray, arms) -> bool:
+        p = int(tree.parent[node])
+        if p < 0:
+            return True
+        theta_dot = tree.J_r[p] @ (tree.zdot[node] / S)
+        rates_ok = all(np.linalg.norm(theta_dot[a]) < self.options.settle_joint_velocity for a in arms)
+        return rates_ok and float(np.linalg.norm(tree.z[node] - z_d)) < self.options.settle_error
+
+    # -- results --------------------------------------------------------------------------------
+    def _trajectory(self, tree: Tree, last: int, S: np.ndarray, settle_steps: int) -> Trajectory:
+        path = tree.path_to(last)
+        N = len(path)
+        robot = self.system.robot
+        v = np.zeros((N, robot.nv))
+        for row in range(1, N):
+            i, p = path[row], tree.parent[path[row]]
+            sdot = tree.zdot[i] / S
+            v[row, :6] = tree.B_r[p] @ sdot
+            v[row, 6:] = tree.J_r[p] @ sdot
+        q = tree.q[path].copy()
+        features = np.array([self.system.features(qi) for qi in q])
+        return Trajectory(
+            time=np.arange(N) * self.options.dt,
+            q=q,
+            v=v,
+            features=features,
+            feature_velocities=tree.zdot[path] / S,
+            mu=tree.mu[path].copy(),
+            settle_from=N - settle_steps,
+        )
+
+    def _result(self, outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed) -> PlanResult:
+        settle = counters["settle"]
+        traj = self._trajectory(tree, last, S, settle)
+        d = np.linalg.norm(tree.z[: tree.size] - S * s_d, axis=1)
+        stats = PlanStats(
+            iterations=iterations,
+            nodes=tree.size,
+            wall_time_s=time.perf_counter() - t0,
+            rejections=dict(rej),
+            root_only=counters["root_only"],
+            goal_iterations=counters["goal"],
+            settle_steps=settle,
+            best_distance=float(d.min()),
+            max_feature_drift=float(tree.drift[: tree.size].max()),
+            min_mu=float(traj.mu.min()),
+        )
+        return PlanResult(outcome, traj, stats, s_d.copy(), self.system.feature_names, S, seed, tree.export())
+
+    def _trivial(self, q_init, s_d, S, outcome, t0, seed) -> PlanResult:
+        robot = self.system.robot
+        q = np.asarray(q_init, dtype=float).reshape(1, -1)
+        m = self.system.m
+        traj = Trajectory(np.zeros(1), q, np.zeros((1, robot.nv)), np.full((1, m), np.nan),
+                          np.zeros((1, m)), np.zeros(1), 1)
+        stats = PlanStats(0, 0, time.perf_counter() - t0, dict.fromkeys(REJECTION_CAUSES, 0),
+                          0, 0, 0, math.inf, 0.0, 0.0)
+        return PlanResult(outcome, traj, stats, np.asarray(s_d, float), self.system.feature_names, S, seed, {})

@@ -1,0 +1,125 @@
+"""The reactionless visual-servoing law (paper eqs. 4-7, 9; DESIGN section 4).
+
+Primary task (eq. 4): ``J1 theta_dot = s_dot`` with the modified image Jacobian
+``J1 = L_m J_g`` (interaction matrices of both cameras, block-diagonal, times the stacked
+generalized Jacobians). Secondary task (eq. 5): ``I~_bm theta_dot = 0`` (no base rotation).
+Task priority (eq. 6), with ``P = I - J1^+ J1`` and ``J_s = I~_bm P``:
+
+    theta_dot = J1^+ s_dot - J_s^+ I~_bm J1^+ s_dot
+
+The paper's eq. 7 prints ``+`` before the second term; that contradicts eq. 6 and would double
+the base reaction instead of cancelling it. We implement eq. 6.
+
+Singularity index (eq. 9): ``mu = sqrt(det(J_s J_s^T))`` [(kg m^2)^3], computed as the product
+of the singular values of ``J_s`` (the same number, without squaring).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from reactionless.errors import NumericalError
+from reactionless.servo.pinv import PinvPolicy, svd_pinv
+
+__all__ = ["ReactionlessLaw", "ReactionlessMap", "ReactionlessSolution", "modified_image_jacobian"]
+
+
+def modified_image_jacobian(
+    interaction: Sequence[np.ndarray], generalized_jacobians: Sequence[np.ndarray]
+) -> np.ndarray:
+    """``J1 = L_m J_g`` (m, n) (eq. 4): feature rates [px/s, px^2/s] per joint rate [rad/s].
+
+    ``interaction[k]`` (m_k, 6) maps camera k's twist (camera frame) to its features;
+    ``generalized_jacobians[k]`` (6, n) maps joint rates to that twist. ``L_m`` is block-diagonal,
+    so the product is the vertical stack of ``L_k J_g,k``.
+    """
+    if len(interaction) != len(generalized_jacobians):
+        raise ValueError("one interaction matrix per camera")
+    return np.vstack([L @ J for L, J in zip(interaction, generalized_jacobians, strict=True)])
+
+
+@dataclass(frozen=True)
+class ReactionlessMap:
+    """The law as a matrix at one configuration: ``theta_dot = J_r s_dot`` (eq. 7, corrected).
+
+    Attributes:
+        J_r: (n, m) joint rates [rad/s] per unit feature rate.
+        mu: singularity index (eq. 9) [(kg m^2)^3].
+        primary_rank: numerical rank of ``J1``.
+        secondary_rank: numerical rank of ``J_s = I~_bm P`` (3 when the law is regular).
+    """
+
+    J_r: np.ndarray
+    mu: float
+    primary_rank: int
+    secondary_rank: int
+
+    @property
+    def regular(self) -> bool:
+        """Both tasks attainable: ``J1`` full row rank and ``J_s`` rank 3."""
+        return self.primary_rank == self.J_r.shape[1] and self.secondary_rank == 3
+
+
+@dataclass(frozen=True)
+class ReactionlessSolution:
+    """Output of :meth:`ReactionlessLaw.solve`.
+
+    Attributes:
+        theta_dot: joint rates (n,) [rad/s].
+        mu: singularity index (eq. 9) [(kg m^2)^3].
+        primary_rank: numerical rank of ``J1``.
+        secondary_rank: numerical rank of ``J_s = I~_bm P`` (3 when the law is regular).
+    """
+
+    theta_dot: np.ndarray
+    mu: float
+    primary_rank: int
+    secondary_rank: int
+
+
+@dataclass(frozen=True)
+class ReactionlessLaw:
+    """Task-priority reactionless law with a documented pseudo-inverse policy."""
+
+    pinv: PinvPolicy = PinvPolicy()
+
+    def map(self, J1: np.ndarray, coupling_inertia: np.ndarray) -> ReactionlessMap:
+        """``J_r = J1^+ - J_s^+ I~_bm J1^+`` (eq. 6 as a matrix) and ``mu`` (eq. 9).
+
+        ``J1`` (m, n), ``coupling_inertia`` = ``I~_bm`` (3, n) [kg m^2]. Raises
+        :class:`NumericalError` on non-finite input; never returns NaN.
+        """
+        J1_pinv, _, Vr, r1 = svd_pinv(J1, self.pinv)
+        Ibm = coupling_inertia
+        Js = Ibm - (Ibm @ Vr.T) @ Vr  # I~_bm (I - J1^+ J1), with J1^+ J1 = Vr^T Vr
+        Js_pinv, sig, _, r2 = svd_pinv(Js, self.pinv)
+        J_r = J1_pinv - Js_pinv @ (Ibm @ J1_pinv)
+        if not np.all(np.isfinite(J_r)):
+            raise NumericalError("reactionless law produced non-finite joint rates")
+        mu = float(np.prod(sig)) if sig.size == Ibm.shape[0] else 0.0
+        return ReactionlessMap(J_r, mu, r1, r2)
+
+    def solve(
+        self, J1: np.ndarray, coupling_inertia: np.ndarray, s_dot: np.ndarray
+    ) -> ReactionlessSolution:
+        """Joint rates [rad/s] realising feature rates ``s_dot`` with zero base rotation (eq. 6).
+
+        ``J1`` (m, n), ``coupling_inertia`` = ``I~_bm`` (3, n) [kg m^2], ``s_dot`` (m,).
+        Raises :class:`NumericalError` on non-finite input; never returns NaN.
+        """
+        if not np.all(np.isfinite(s_dot)):
+            raise NumericalError("feature velocity has non-finite entries")
+        mp = self.map(J1, coupling_inertia)
+        return ReactionlessSolution(mp.J_r @ s_dot, mp.mu, mp.primary_rank, mp.secondary_rank)
+
+    def singularity_index(self, J1: np.ndarray, coupling_inertia: np.ndarray) -> float:
+        """``mu = sqrt(det(J_s J_s^T))`` (eq. 9) [(kg m^2)^3] at one configuration."""
+        _, _, Vr, _ = svd_pinv(J1, self.pinv)
+        Js = coupling_inertia - (coupling_inertia @ Vr.T) @ Vr
+        if not np.all(np.isfinite(Js)):
+            raise NumericalError("singularity index of a non-finite matrix")
+        sig = np.linalg.svd(Js, compute_uv=False)
+        return float(np.prod(sig)) if sig.size == coupling_inertia.shape[0] else 0.0

@@ -1,0 +1,52 @@
+"""Vision layer: pinhole cameras, planar targets, image moments, features and interaction matrices.
+
+Contract (DESIGN.md sections 1 and 3):
+
+- Camera frame: ``z`` the optical axis (towards the scene), ``x`` image right, ``y`` image down.
+  Pixels ``u = f_x X/Z + c_x``, ``v = f_y Y/Z + c_y`` [px]; pixel centres at integer ``(u, v)``,
+  the image covers ``[-0.5, width - 0.5] x [-0.5, height - 0.5]`` [px].
+- Camera pose: ``oMc`` (``pin.SE3``), world from camera, ``X_world = R X_cam + p``.
+- Camera twist: Pinocchio LOCAL, ``[v; w]`` (linear velocity of the camera origin, angular
+  velocity), both in the camera frame. Every interaction matrix ``L`` (m x 6) gives
+  ``s_dot = L [v; w]``; to first order ``s(oMc * exp6(dt [v; w])) - s(oMc) = L [v; w] dt``.
+- Features per camera, pixel units: ``[xg, yg, a]`` (centroid [px], area ``m00`` [px^2]) or, with
+  ``FeatureSpec(corner=i)``, ``[xg, yg, a, p_i.x, p_i.y]``; named ``"<camera>.xg"``, ...
+- Moments are exact for the projected polygon (Green's theorem), computed in normalised
+  coordinates and converted; interaction matrices from Chaumette, "Image moments: a general and
+  useful set of features for visual servoing", IEEE T-RO 20(4), 2004.
+- ``observe`` never raises on a bad view: it flags ``in_front`` (all ``Z > 0``), ``in_image`` (all
+  corners inside the image) and ``visible``; invalid input (cameras, targets, specs) raises
+  :class:`reactionless.errors.VisionError`.
+
+This package imports only numpy, OpenCV and Pinocchio's ``SE3`` type; never robot, servo or
+planner.
+"""
+
+from reactionless.vision.camera import PinholeCamera
+from reactionless.vision.features import Z_MIN, FeatureSpec, Observation, observe
+from reactionless.vision.interaction import (
+    moment_interaction,
+    plane_coefficients,
+    point_interaction,
+    to_pixels,
+)
+from reactionless.vision.moments import Moments, image_moments, polygon_moments
+from reactionless.vision.render import render_polygon
+from reactionless.vision.target import PlanarTarget
+
+__all__ = [
+    "PinholeCamera",
+    "PlanarTarget",
+    "Moments",
+    "polygon_moments",
+    "image_moments",
+    "render_polygon",
+    "FeatureSpec",
+    "Observation",
+    "observe",
+    "Z_MIN",
+    "point_interaction",
+    "moment_interaction",
+    "plane_coefficients",
+    "to_pixels",
+]

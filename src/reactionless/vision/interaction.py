@@ -1,0 +1,188 @@
+"""Interaction matrices of image points and of the centroid and area of a planar object.
+
+An interaction matrix ``L`` (m x 6) relates the time derivative of image features to the camera
+twist in Pinocchio's LOCAL convention, ``s_dot = L [v; w]``: ``v`` [m/s] the linear velocity of
+the camera origin and ``w`` [rad/s] the angular velocity, both in the camera frame (z optical
+axis, x right, y down). A static world point moves in the camera frame as
+``X_dot = -v - w x X``.
+
+Point (normalised ``x = X/Z``, ``y = Y/Z``, depth ``Z`` [m]), the classic matrix:
+
+.. math::
+
+    L_x &= [-1/Z,\\ 0,\\ x/Z,\\ x y,\\ -(1 + x^2),\\ y] \\\\
+    L_y &= [0,\\ -1/Z,\\ y/Z,\\ 1 + y^2,\\ -x y,\\ -x]
+
+Planar object, Chaumette, "Image moments: a general and useful set of features for visual
+servoing", IEEE T-RO 20(4), 2004 (Section III, eqs. for ``a``, ``x_g``, ``y_g``). The object's
+plane in the camera frame, ``n_c^T X = d_c``, is written ``1/Z = A x + B y + C`` with
+``(A, B, C) = n_c / d_c`` (``plane_coefficients``). With area ``a = m00``, centroid
+``(x_g, y_g)``, ``n_ij = mu_ij / a`` (all in normalised coordinates) and
+``1/Z_g = A x_g + B y_g + C``:
+
+.. math::
+
+    L_{x_g} &= [-1/Z_g,\\ 0,\\ x_g/Z_g + 4(A n_{20} + B n_{11}),\\
+               x_g y_g + 4 n_{11},\\ -(1 + x_g^2 + 4 n_{20}),\\ y_g] \\\\
+    L_{y_g} &= [0,\\ -1/Z_g,\\ y_g/Z_g + 4(A n_{11} + B n_{02}),\\
+               1 + y_g^2 + 4 n_{02},\\ -x_g y_g - 4 n_{11},\\ -x_g] \\\\
+    L_a &= [-a A,\\ -a B,\\ a (3/Z_g - C),\\ 3 a y_g,\\ -3 a x_g,\\ 0]
+
+These follow from Chaumette's general ``L_{m_ij}`` by ``L_{x_g} = (L_{m10} - x_g L_{m00}) / a``
+(and likewise for ``y_g``); they are exact for a planar object (no approximation in the depth),
+which the finite-difference tests in ``tests/test_vision_interaction.py`` confirm to ~1e-9.
+
+Pixel units (``to_pixels``): ``u = f_x x + c_x``, ``v = f_y y + c_y`` and ``a_px = f_x f_y a``,
+so the rows of ``x``-type features scale by ``f_x``, ``y``-type by ``f_y`` and the area by
+``f_x f_y``; the columns (the twist) are unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from reactionless.errors import VisionError
+from reactionless.vision.camera import PinholeCamera
+from reactionless.vision.moments import Moments
+
+__all__ = ["point_interaction", "moment_interaction", "plane_coefficients", "to_pixels"]
+
+Kind = Literal["point", "centroid", "area", "moments"]
+
+
+def point_interaction(x: npt.ArrayLike, y: npt.ArrayLike, Z: npt.ArrayLike) -> np.ndarray:
+    """Interaction matrix of image points in normalised coordinates.
+
+    Args:
+        x, y: normalised coordinates [-], scalars or (k,) arrays.
+        Z: depths [m] in the camera frame, same shape.
+
+    Returns:
+        (2k, 6) matrix, rows ``[x_0, y_0, x_1, y_1, ...]`` (a (2, 6) matrix for scalars), such
+        that ``d(x, y)/dt = L [v; w]`` with the camera twist in the camera frame.
+    """
+    xa = np.atleast_1d(np.asarray(x, dtype=float))
+    ya = np.atleast_1d(np.asarray(y, dtype=float))
+    za = np.atleast_1d(np.asarray(Z, dtype=float))
+    if not (xa.shape == ya.shape == za.shape) or xa.ndim != 1:
+        raise VisionError("x, y and Z must be scalars or 1-D arrays of the same shape")
+    k = xa.shape[0]
+    iz = 1.0 / za
+    L = np.zeros((k, 2, 6))
+    L[:, 0, 0] = -iz
+    L[:, 0, 2] = xa * iz
+    L[:, 0, 3] = xa * ya
+    L[:, 0, 4] = -(1.0 + xa * xa)
+    L[:, 0, 5] = ya
+    L[:, 1, 1] = -iz
+    L[:, 1, 2] = ya * iz
+    L[:, 1, 3] = 1.0 + ya * ya
+    L[:, 1, 4] = -xa * ya
+    L[:, 1, 5] = -xa
+    return L.reshape(2 * k, 6)
+
+
+def moment_interaction(moments_norm: Moments, A: float, B: float, C: float) -> np.ndarray:
+    """Interaction matrix (3, 6) of ``[x_g, y_g, a]`` for a planar object (Chaumette 2004).
+
+    Args:
+        moments_norm: moments of the object's image in normalised coordinates.
+        A, B, C: plane coefficients, ``1/Z = A x + B y + C`` [1/m].
+
+    Returns:
+        Rows ``L_xg``, ``L_yg``, ``L_a`` in normalised units (``a`` unitless).
+    """
+    a = moments_norm.m00
+    xg, yg = moments_norm.xg, moments_norm.yg
+    n20, n11, n02 = moments_norm.n20, moments_norm.n11, moments_norm.n02
+    return _moment_rows(a, xg, yg, n20, n11, n02, A, B, C)
+
+
+def _moment_rows(
+    a: float,
+    xg: float,
+    yg: float,
+    n20: float,
+    n11: float,
+    n02: float,
+    A: float,
+    B: float,
+    C: float,
+) -> np.ndarray:
+    izg = A * xg + B * yg + C
+    return np.array(
+        [
+            [
+                -izg,
+                0.0,
+                xg * izg + 4.0 * (A * n20 + B * n11),
+                xg * yg + 4.0 * n11,
+                -(1.0 + xg * xg + 4.0 * n20),
+                yg,
+            ],
+            [
+                0.0,
+                -izg,
+                yg * izg + 4.0 * (A * n11 + B * n02),
+                1.0 + yg * yg + 4.0 * n02,
+                -xg * yg - 4.0 * n11,
+                -xg,
+            ],
+            [-a * A, -a * B, a * (3.0 * izg - C), 3.0 * a * yg, -3.0 * a * xg, 0.0],
+        ]
+    )
+
+
+def plane_coefficients(normal_cam: npt.ArrayLike, d_cam: float) -> tuple[float, float, float]:
+    """Coefficients of ``1/Z = A x + B y + C`` for the plane ``n_c^T X = d_c`` (camera frame).
+
+    On the plane ``X = Z (x, y, 1)``, so ``Z (n_x x + n_y y + n_z) = d_c`` and
+    ``(A, B, C) = (n_x, n_y, n_z) / d_c`` [1/m] (``n_c`` need not be unit: the ratio counts).
+
+    Raises:
+        VisionError: ``d_c`` zero or non-finite (the camera centre lies on the plane: the object
+            is seen edge-on and has no area).
+    """
+    n = np.asarray(normal_cam, dtype=float).reshape(3)
+    d = float(d_cam)
+    if not math.isfinite(d) or d == 0.0 or not np.all(np.isfinite(n)):
+        raise VisionError(f"plane offset must be finite and non-zero, got d_cam = {d!r}")
+    return float(n[0] / d), float(n[1] / d), float(n[2] / d)
+
+
+def to_pixels(L_norm: np.ndarray, camera: PinholeCamera, kind: Kind) -> np.ndarray:
+    """Convert an interaction matrix from normalised to pixel units (a new array).
+
+    Args:
+        L_norm: (m, 6) matrix in normalised units.
+        camera: the intrinsics.
+        kind: ``"point"`` or ``"centroid"``: rows alternate ``x, y`` (scaled by ``fx``, ``fy``);
+            ``"area"``: every row is an area (scaled by ``fx fy``); ``"moments"``: the three rows
+            ``x_g, y_g, a`` (scaled by ``fx, fy, fx fy``).
+
+    Raises:
+        VisionError: unknown ``kind`` or a row count that does not fit it.
+    """
+    L = np.asarray(L_norm, dtype=float)
+    if L.ndim != 2 or L.shape[1] != 6:
+        raise VisionError(f"interaction matrix must have shape (m, 6), got {L.shape}")
+    m = L.shape[0]
+    if kind in ("point", "centroid"):
+        if m % 2:
+            raise VisionError(f"a {kind} interaction matrix needs an even row count, got {m}")
+        scale = np.tile([camera.fx, camera.fy], m // 2)
+    elif kind == "area":
+        scale = np.full(m, camera.fx * camera.fy)
+    elif kind == "moments":
+        if m != 3:
+            raise VisionError(f"a moments interaction matrix has 3 rows, got {m}")
+        scale = np.array([camera.fx, camera.fy, camera.fx * camera.fy])
+    else:
+        raise VisionError(
+            f"unknown kind {kind!r}; valid kinds: 'point', 'centroid', 'area', 'moments'"
+        )
+    return L * scale[:, None]
