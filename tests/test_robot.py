@@ -49,7 +49,9 @@ def test_eq8_form_gives_the_same_base_twist(robot):
             t_e = robot.frame_velocity(q, v, cam)
             J_be, J_me = J[:, :6], J[:, 6:]
             t_b = np.linalg.solve(J_be, t_e - J_me @ td)
-            np.testing.assert_allclose(t_b, st.base_twist(td), rtol=0, atol=1e-10 * (1 + np.abs(t_b).max()))
+            np.testing.assert_allclose(
+                t_b, st.base_twist(td), rtol=0, atol=1e-10 * (1 + np.abs(t_b).max())
+            )
 
 
 def test_coupling_inertia_vanishes_iff_base_does_not_rotate(robot):
@@ -58,7 +60,9 @@ def test_coupling_inertia_vanishes_iff_base_does_not_rotate(robot):
         # generic rates: both non-zero, and the Schur relation holds exactly
         w = st.base_angular_velocity(td)
         assert np.linalg.norm(C @ td) > 1e-3 and np.linalg.norm(w) > 1e-6
-        np.testing.assert_allclose(st.base_rotational_inertia @ w, -C @ td, atol=1e-9 * np.linalg.norm(C @ td))
+        np.testing.assert_allclose(
+            st.base_rotational_inertia @ w, -C @ td, atol=1e-9 * np.linalg.norm(C @ td)
+        )
         # null-space rates of I~_bm: the base does not rotate (it may translate)
         _, _, Vt = np.linalg.svd(C)
         N = Vt[3:].T
@@ -93,7 +97,9 @@ def test_generalized_jacobian_matches_finite_differences(robot):
             Mp = robot.frame_placement(robot.integrate(q, v, eps), cam)
             Mm = robot.frame_placement(robot.integrate(q, v, -eps), cam)
             fd = pin.log6(Mm.actInv(Mp)).vector / (2 * eps)
-            np.testing.assert_allclose(st.generalized_jacobians[k] @ td, fd, atol=1e-6 * np.abs(fd).max())
+            np.testing.assert_allclose(
+                st.generalized_jacobians[k] @ td, fd, atol=1e-6 * np.abs(fd).max()
+            )
 
 
 def test_center_of_mass_stays_put_along_zero_momentum_motion(robot):
@@ -189,7 +195,8 @@ def test_table1_masses_match_the_paper(robot):
 def test_shipped_urdfs_are_generated():
     res = subprocess.run(
         [sys.executable, str(ROOT / "tools" / "make_dual_arm_urdf.py"), "--check"],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert res.returncode == 0, res.stdout + res.stderr
 

@@ -5,12 +5,12 @@ finite difference of the features is ``L[:, j]`` for the camera twist expressed 
 frame (``reactionless.vision`` contract).
 
 Error measure: per row ``i``, ``max_j |L_fd[i, j] - L[i, j]| / ||L[i, :]||_2`` (rows have one unit
-each, so this does not let a px^2 area row hide an error in a px centroid row). With
-``eps = 1e-6`` the central-difference truncation error is ``~eps^2 |s'''| ~ 1e-12`` relative and
-the round-off ``~1e-16 |s| / (eps |L_i|) ~ 1e-10`` (``|s| / |L_i|`` is about the depth, ~1 m);
-measured errors are below ~1e-8. ``TOL = 1e-6`` keeps two orders of margin while any wrong term
-is caught: the smallest terms of the Chaumette rows, ``4 (A n20 + B n11)`` and ``4 n11``, are
-~1e-3 of the row norm for these targets, so a wrong coefficient or sign there errs by >= 1e-4.
+each, so this does not let a px^2 area row hide an error in a px centroid row). With ``eps = 1e-6``
+the central-difference truncation error is ``~eps^2 |s'''| ~ 1e-12`` relative and the round-off
+``~1e-16 |s| / (eps |L_i|) ~ 1e-10`` (``|s| / |L_i|`` is about the depth, ~1 m); measured errors are
+below ~2e-9 (200 random views). ``TOL = 1e-6`` keeps two orders of margin while any wrong term is
+caught: the smallest terms of the Chaumette rows, ``4 (A n20 + B n11)`` and ``4 n11``, are
+2e-4..4e-2 of the row norm for these targets, so even a 3 for a 4 there errs by >= 5e-5, 50 x TOL.
 """
 
 from __future__ import annotations

@@ -63,7 +63,9 @@ def assert_moments_close(m1: Moments, m2: Moments, rtol: float) -> None:
     a, r2 = m2.m00, m2.mu20 + m2.mu02
     np.testing.assert_allclose(m1.m00, a, rtol=rtol)
     np.testing.assert_allclose(m1.centroid, m2.centroid, atol=rtol * np.sqrt(r2 / a))
-    np.testing.assert_allclose([m1.mu20, m1.mu11, m1.mu02], [m2.mu20, m2.mu11, m2.mu02], atol=rtol * r2)
+    np.testing.assert_allclose(
+        [m1.mu20, m1.mu11, m1.mu02], [m2.mu20, m2.mu11, m2.mu02], atol=rtol * r2
+    )
 
 
 # --- known shapes -------------------------------------------------------------------------------
@@ -131,7 +133,7 @@ def test_translation_moves_centroid_and_keeps_centred_moments(P, t):
     m, mt = polygon_moments(P), polygon_moments(P + np.asarray(t))
     assert mt.m00 == pytest.approx(m.m00, rel=1e-9)
     np.testing.assert_allclose(mt.centroid, m.centroid + t, atol=1e-9 * (1 + np.abs(t).max()))
-    assert_moments_close(Moments(*(mt.affine(1, 1, -t[0], -t[1]).as_array())), m, rtol=1e-7)
+    assert_moments_close(mt.affine(1, 1, -t[0], -t[1]), m, rtol=1e-7)
     scale = m.mu20 + m.mu02
     np.testing.assert_allclose(
         [mt.mu20, mt.mu11, mt.mu02], [m.mu20, m.mu11, m.mu02], atol=1e-7 * scale
@@ -154,7 +156,9 @@ def test_affine_matches_moments_of_mapped_polygon(P, sx, sy, flip_x, flip_y):
 def test_moments_add_over_a_triangle_fan(P):
     """Signed moments add over the fan of triangles (o, v_i, v_{i+1}) from any point o (the
     decomposition behind Green's theorem); P is counter-clockwise, triangle i counts with the
-    sign of its orientation. Checks the closed-form sums against the simplest case."""
+    sign of its orientation. Checks the closed-form sums against the simplest case. (Raw sums
+    lose the centred moments to cancellation far from the origin: centre P first.)"""
+    P = P - P.mean(axis=0)
     m = polygon_moments(P)
     o = P.mean(axis=0) + np.array([0.3, -0.7]) * np.sqrt(m.m00)  # not necessarily inside
     total = np.zeros(6)
@@ -203,7 +207,9 @@ def test_rendered_centroid_within_a_small_fraction_of_a_pixel():
     P R / (2 S a) is at most ~0.5 px for them, and the measured errors (~0.05 px max, 0.002 px
     median over 300 polygons) sit an order below it because the run errors have both signs."""
     errs = [
-        np.linalg.norm(image_moments(render_polygon(CAMERA, P)).centroid - polygon_moments(P).centroid)
+        np.linalg.norm(
+            image_moments(render_polygon(CAMERA, P)).centroid - polygon_moments(P).centroid
+        )
         for P in pixel_polygons(60, seed=7, a_min=400.0)
     ]
     assert max(errs) < 0.1

@@ -110,14 +110,18 @@ def make_urdf(variant: str) -> str:
         '  <link name="base">\n',
         _inertial(BASE_MASS, 0.0, BASE_INERTIA),
         "    <visual>\n"
-        f'      <geometry><box size="{_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)}"/></geometry>\n'
+        f'      <geometry><box size="{_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)}"/>'
+        "</geometry>\n"
         '      <material name="gold"/>\n'
         "    </visual>\n",
         "  </link>\n",
     ]
     # Arm 1 on the +y face, arm 2 on the -y face. Mount frame: z = outward face normal,
     # x = world +x, so the pitch joints of both arms bend towards +x for positive angles.
-    mounts = {1: (f"0 {_fmt(h)} 0", "-1.5707963267948966 0 0"), 2: (f"0 {_fmt(-h)} 0", "1.5707963267948966 0 0")}
+    mounts = {
+        1: (f"0 {_fmt(h)} 0", "-1.5707963267948966 0 0"),
+        2: (f"0 {_fmt(-h)} 0", "1.5707963267948966 0 0"),
+    }
     for arm in (1, 2):
         parent = "base"
         for i in range(7):

@@ -24,9 +24,26 @@ from reactionless.robot import BUILTIN_VARIANTS, FreeFloatingRobot
 from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
 from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget
 
-__all__ = ["Scenario", "builtin_scenarios", "load_scenario", "scenario_text", "desired_configuration"]
+__all__ = [
+    "Scenario",
+    "builtin_scenarios",
+    "load_scenario",
+    "scenario_text",
+    "desired_configuration",
+]
 
-TOP_KEYS = ("name", "description", "nature", "robot", "features", "cameras", "initial", "desired", "planner", "law")
+TOP_KEYS = (
+    "name",
+    "description",
+    "nature",
+    "robot",
+    "features",
+    "cameras",
+    "initial",
+    "desired",
+    "planner",
+    "law",
+)
 ROBOT_KEYS = ("builtin", "urdf")
 FEATURE_KEYS = ("count", "corner")
 CAMERA_KEYS = ("name", "frame", "fx", "fy", "cx", "cy", "width", "height", "target")
@@ -97,7 +114,9 @@ def scenario_text(name_or_path: str) -> tuple[str, str, Path | None]:
     try:
         return p.read_text(), str(p), p.resolve().parent
     except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{p}: cannot read scenario: {getattr(exc, 'strerror', None) or exc}") from exc
+        raise ScenarioError(
+            f"{p}: cannot read scenario: {getattr(exc, 'strerror', None) or exc}"
+        ) from exc
 
 
 def load_scenario(name_or_path: str, features: int | None = None) -> Scenario:
@@ -119,13 +138,19 @@ class _Ctx:
     def fail(self, key: str, msg: str) -> ScenarioError:
         return ScenarioError(f"{self.where}: {key}: {msg}")
 
-    def table(self, d: Any, key: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()) -> dict:
+    def table(
+        self, d: Any, key: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()
+    ) -> dict:
         if not isinstance(d, dict):
             raise self.fail(key, f"expected a table, got {_tname(d)}")
         for k in d:
             if k not in allowed:
                 close = difflib.get_close_matches(k, allowed, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else f"; expected one of {', '.join(allowed)}"
+                hint = (
+                    f"; did you mean {close[0]!r}?"
+                    if close
+                    else f"; expected one of {', '.join(allowed)}"
+                )
                 raise self.fail(_join(key, k), f"unknown key{hint}")
         for k in required:
             if k not in d:
@@ -155,7 +180,9 @@ class _Ctx:
 
 
 def _tname(v: Any) -> str:
-    return {dict: "a table", list: "a list", str: "a string", bool: "a boolean"}.get(type(v), type(v).__name__)
+    return {dict: "a table", list: "a list", str: "a string", bool: "a boolean"}.get(
+        type(v), type(v).__name__
+    )
 
 
 def _join(a: str, b: str) -> str:
@@ -184,7 +211,10 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
         if "builtin" in rt:
             variant = c.string(rt["builtin"], "robot.builtin")
             if variant not in BUILTIN_VARIANTS:
-                raise c.fail("robot.builtin", f"expected one of {', '.join(BUILTIN_VARIANTS)}, got {variant!r}")
+                raise c.fail(
+                    "robot.builtin",
+                    f"expected one of {', '.join(BUILTIN_VARIANTS)}, got {variant!r}",
+                )
             robot = FreeFloatingRobot.builtin(variant)
             if tuple(frames) != robot.camera_frames:
                 robot = FreeFloatingRobot(robot.urdf, frames, name=robot.name)
@@ -207,7 +237,10 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
         pass
     per_cam, rem = divmod(int(count), len(cams))
     if rem or per_cam not in (3, 5):
-        raise c.fail("features.count", f"{count} features do not split into 3 or 5 per camera over {len(cams)} cameras")
+        raise c.fail(
+            "features.count",
+            f"{count} features do not split into 3 or 5 per camera over {len(cams)} cameras",
+        )
     corner = ft.get("corner", 0)
     if isinstance(corner, bool) or not isinstance(corner, int) or corner < 0:
         raise c.fail("features.corner", f"expected an integer >= 0, got {corner!r}")
@@ -231,7 +264,10 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
             raise c.fail(key, str(exc)) from exc
         target = _target(c, cam["target"], f"{key}.target")
         if spec.corner is not None and spec.corner >= target.n_corners:
-            raise c.fail("features.corner", f"corner {spec.corner} but {key}.target has {target.n_corners} corners")
+            raise c.fail(
+                "features.corner",
+                f"corner {spec.corner} but {key}.target has {target.n_corners} corners",
+            )
         mounts.append(CameraMount(cname, frames[i], camera, target))
     names = [m.name for m in mounts]
     if len(set(names)) != len(names):
@@ -248,7 +284,8 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
         j = int(np.argmax((theta0 < robot.lower) | (theta0 > robot.upper)))
         raise c.fail(
             f"initial.joint_positions[{j}]",
-            f"{theta0[j]:.6g} rad outside the joint limits [{robot.lower[j]:.6g}, {robot.upper[j]:.6g}]",
+            f"{theta0[j]:.6g} rad outside the joint limits "
+            f"[{robot.lower[j]:.6g}, {robot.upper[j]:.6g}]",
         )
     q_init = robot.configuration(theta0, p0, quat0)
 
@@ -256,7 +293,9 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
     lt = c.table(data.get("law", {}), "law", LAW_KEYS)
     try:
         law = ReactionlessLaw(PinvPolicy(**{k: c.number(v, f"law.{k}") for k, v in lt.items()}))
-        options = PlannerOptions.from_dict(c.table(data.get("planner", {}), "planner", _option_names()))
+        options = PlannerOptions.from_dict(
+            c.table(data.get("planner", {}), "planner", _option_names())
+        )
     except ScenarioError:
         raise
     except ReactionlessError as exc:
@@ -279,28 +318,52 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
         obs = system.observe([robot.frame_placement(q_d, m.frame) for m in mounts_t])
         for m, o in zip(mounts_t, obs, strict=True):
             if not o.visible:
-                raise c.fail("desired.joint_positions", f"target of camera {m.name!r} not fully in view at the desired configuration")
+                raise c.fail(
+                    "desired.joint_positions",
+                    f"target of camera {m.name!r} not fully in view at the desired configuration",
+                )
     else:
         s_d = c.vector(dt_["features"], "desired.features", system.m)
         for m, sl in zip(mounts_t, system.camera_slices(), strict=True):
             xg, yg, a = s_d[sl][:3]
             if not (m.camera.contains(np.array([[xg, yg]]))[0] and a > 0):
-                raise c.fail("desired.features", f"camera {m.name!r}: centroid outside the image or area <= 0")
+                raise c.fail(
+                    "desired.features",
+                    f"camera {m.name!r}: centroid outside the image or area <= 0",
+                )
 
     # the start must be valid
     st = system.evaluate(q_init)
     for m, o in zip(mounts_t, st.observations, strict=True):
         if not o.in_front:
-            raise c.fail("initial", f"target of camera {m.name!r} is behind the camera at the start")
+            raise c.fail(
+                "initial", f"target of camera {m.name!r} is behind the camera at the start"
+            )
         if not o.in_image:
-            raise c.fail("initial", f"target of camera {m.name!r} is not fully inside the image at the start")
+            raise c.fail(
+                "initial", f"target of camera {m.name!r} is not fully inside the image at the start"
+            )
     if st.mu < options.mu_min:
-        raise c.fail("initial", f"singularity index mu = {st.mu:.4g} below planner.mu_min = {options.mu_min:.4g} at the start")
+        raise c.fail(
+            "initial",
+            f"singularity index mu = {st.mu:.4g} below planner.mu_min = "
+            f"{options.mu_min:.4g} at the start",
+        )
 
     return Scenario(
-        name=name, description=description, nature=nature, source=where, robot=robot,
-        mounts=mounts_t, spec=spec, q_init=q_init, desired_theta=desired_theta,
-        desired_features=s_d, options=options, law=law, data=data,
+        name=name,
+        description=description,
+        nature=nature,
+        source=where,
+        robot=robot,
+        mounts=mounts_t,
+        spec=spec,
+        q_init=q_init,
+        desired_theta=desired_theta,
+        desired_features=s_d,
+        options=options,
+        law=law,
+        data=data,
     )
 
 
@@ -318,7 +381,9 @@ def _target(c: _Ctx, t: Any, key: str) -> PlanarTarget:
                 raise c.fail(key, "give either 'corners' or 'center/normal/width/height[/up]'")
             if not isinstance(t["corners"], list) or len(t["corners"]) < 3:
                 raise c.fail(f"{key}.corners", "expected a list of at least 3 points [x, y, z]")
-            corners = np.array([c.vector(p, f"{key}.corners[{i}]", 3) for i, p in enumerate(t["corners"])])
+            corners = np.array(
+                [c.vector(p, f"{key}.corners[{i}]", 3) for i, p in enumerate(t["corners"])]
+            )
             return PlanarTarget(corners)
         for k in ("center", "normal", "width", "height"):
             if k not in t:
@@ -336,7 +401,9 @@ def _target(c: _Ctx, t: Any, key: str) -> PlanarTarget:
         raise c.fail(key, str(exc)) from exc
 
 
-def desired_configuration(robot: FreeFloatingRobot, q_init: np.ndarray, theta_d: np.ndarray) -> np.ndarray:
+def desired_configuration(
+    robot: FreeFloatingRobot, q_init: np.ndarray, theta_d: np.ndarray
+) -> np.ndarray:
     """Configuration with joint angles ``theta_d`` that the reactionless motion can reach from
     ``q_init``: base attitude unchanged, centre of mass where it was (zero momentum keeps both)."""
     q = robot.configuration(theta_d, q_init[:3], q_init[3:7])

@@ -21,7 +21,9 @@ class ParentChoice(NamedTuple):
     root_only: bool  # the direction criterion left only the root as a candidate
 
 
-def direction_mask(z: np.ndarray, parent: np.ndarray, z_r: np.ndarray, cos_alpha: float) -> np.ndarray:
+def direction_mask(
+    z: np.ndarray, parent: np.ndarray, z_r: np.ndarray, cos_alpha: float
+) -> np.ndarray:
     """Boolean mask of the nodes satisfying eq. 1 for the goal ``z_r``.
 
     ``z`` (N, m) node features, ``parent`` (N,) parent indices (-1 for the root). Nodes whose

@@ -78,27 +78,65 @@ class PlannerOptions:
             v = getattr(self, f.name)
             if isinstance(v, float) and math.isnan(v):
                 raise OptionsError(f"planner option {f.name} is NaN")
-        need(_is_int(self.goal_bias_period) and self.goal_bias_period >= 1,
-             "goal_bias_period", "expected an integer k >= 1")
+        need(
+            _is_int(self.goal_bias_period) and self.goal_bias_period >= 1,
+            "goal_bias_period",
+            "expected an integer k >= 1",
+        )
         need(_pos(self.radius), "radius", "expected a finite number > 0")
-        need(_num(self.alpha_deg) and 0 < self.alpha_deg <= 180, "alpha_deg", "expected 0 < alpha <= 180")
-        need(isinstance(self.direction_criterion, bool), "direction_criterion", "expected true/false")
+        need(
+            _num(self.alpha_deg) and 0 < self.alpha_deg <= 180,
+            "alpha_deg",
+            "expected 0 < alpha <= 180",
+        )
+        need(
+            isinstance(self.direction_criterion, bool), "direction_criterion", "expected true/false"
+        )
         need(_pos(self.gain), "gain", "expected a finite number > 0 [1/s]")
         need(_num(self.beta) and 0 < self.beta <= 1, "beta", "expected 0 < beta <= 1")
         need(_pos(self.a_bound), "a_bound", "expected a finite number > 0")
         need(_pos(self.dt), "dt", "expected a finite number > 0 [s]")
-        need(_num(self.mu_min) and math.isfinite(self.mu_min) and self.mu_min >= 0, "mu_min", "expected a finite number >= 0")
-        need(_num(self.joint_margin) and math.isfinite(self.joint_margin) and self.joint_margin >= 0, "joint_margin", "expected >= 0 [rad]")
-        need(_num(self.image_margin) and math.isfinite(self.image_margin) and self.image_margin >= 0, "image_margin", "expected >= 0 [px]")
-        need(_is_int(self.max_iterations) and self.max_iterations >= 1, "max_iterations", "expected an integer >= 1")
-        need(_num(self.time_limit) and self.time_limit > 0, "time_limit", "expected a number > 0 [s]")
-        need(_is_int(self.goal_extensions_per_node) and self.goal_extensions_per_node >= 0,
-             "goal_extensions_per_node", "expected an integer >= 0")
-        need(self.feature_update in ("measured", "integrated"), "feature_update", 'expected "measured" or "integrated"')
+        need(
+            _num(self.mu_min) and math.isfinite(self.mu_min) and self.mu_min >= 0,
+            "mu_min",
+            "expected a finite number >= 0",
+        )
+        need(
+            _num(self.joint_margin) and math.isfinite(self.joint_margin) and self.joint_margin >= 0,
+            "joint_margin",
+            "expected >= 0 [rad]",
+        )
+        need(
+            _num(self.image_margin) and math.isfinite(self.image_margin) and self.image_margin >= 0,
+            "image_margin",
+            "expected >= 0 [px]",
+        )
+        need(
+            _is_int(self.max_iterations) and self.max_iterations >= 1,
+            "max_iterations",
+            "expected an integer >= 1",
+        )
+        need(
+            _num(self.time_limit) and self.time_limit > 0, "time_limit", "expected a number > 0 [s]"
+        )
+        need(
+            _is_int(self.goal_extensions_per_node) and self.goal_extensions_per_node >= 0,
+            "goal_extensions_per_node",
+            "expected an integer >= 0",
+        )
+        need(
+            self.feature_update in ("measured", "integrated"),
+            "feature_update",
+            'expected "measured" or "integrated"',
+        )
         need(isinstance(self.settle, bool), "settle", "expected true/false")
         need(_pos(self.settle_joint_velocity), "settle_joint_velocity", "expected > 0 [rad/s]")
         need(_pos(self.settle_error), "settle_error", "expected > 0")
-        need(_is_int(self.settle_max_steps) and self.settle_max_steps >= 0, "settle_max_steps", "expected an integer >= 0")
+        need(
+            _is_int(self.settle_max_steps) and self.settle_max_steps >= 0,
+            "settle_max_steps",
+            "expected an integer >= 0",
+        )
 
     @property
     def alpha(self) -> float:

@@ -26,6 +26,7 @@ from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajecto
 from reactionless.planner.sampling import FeatureSampler
 from reactionless.planner.tree import Tree
 from reactionless.servo import EyeInHandSystem, SystemState
+from reactionless.vision import feature_scale as _feature_scale
 
 __all__ = ["ImageSpaceRRT", "Progress", "feature_scale", "REJECTION_CAUSES"]
 
@@ -44,14 +45,8 @@ class Progress:
 
 
 def feature_scale(system: EyeInHandSystem, s_d: np.ndarray) -> np.ndarray:
-    """Per-feature scale ``S`` (m,): 1 for centroid and corner coordinates [px], and
-    ``1 / (2 sqrt(a_d))`` for each camera's area [px^2] so that scaled units are about one pixel
-    of image motion (DESIGN section 5)."""
-    S = np.ones(system.m)
-    for sl in system.camera_slices():
-        idx = sl.start + 2
-        S[idx] = 1.0 / (2.0 * math.sqrt(max(float(s_d[idx]), 1e-12)))
-    return S
+    """Scaled feature units of a system (see :func:`reactionless.vision.feature_scale`)."""
+    return _feature_scale(s_d, len(system.mounts))
 
 
 class ImageSpaceRRT:
@@ -110,7 +105,9 @@ class ImageSpaceRRT:
         tree = Tree(sys_.m, robot.nq, robot.n_joints)
 
         def finish(outcome: Outcome, last: int, iterations: int) -> PlanResult:
-            return self._result(outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed_value)
+            return self._result(
+                outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed_value
+            )
 
         # root
         try:
@@ -125,10 +122,14 @@ class ImageSpaceRRT:
         if root_state is None or reason:
             if root_state is None:
                 return self._trivial(q_init, s_d, S, Outcome("failure", reason), t0, seed_value)
-            tree.add(-1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu)
+            tree.add(
+                -1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu
+            )
             return finish(Outcome("failure", reason), 0, 0)
         if not np.all(np.isfinite(s_d)) or s_d.shape != (sys_.m,):
-            tree.add(-1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu)
+            tree.add(
+                -1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu
+            )
             return finish(Outcome("failure", "invalid goal: desired features must be finite"), 0, 0)
         tree.add(-1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu)
         sampler = FeatureSampler(
@@ -148,7 +149,9 @@ class ImageSpaceRRT:
         outcome: Outcome | None = None
         while True:
             if it >= o.max_iterations:
-                outcome = Outcome("failure", f"iteration budget exhausted ({o.max_iterations} iterations)")
+                outcome = Outcome(
+                    "failure", f"iteration budget exhausted ({o.max_iterations} iterations)"
+                )
                 break
             elapsed = time.perf_counter() - t0
             if elapsed >= o.time_limit:
@@ -189,7 +192,9 @@ class ImageSpaceRRT:
                 break
         if goal_node >= 0:
             last = self._settle(tree, goal_node, z_d, S, counters) if o.settle else goal_node
-            return finish(Outcome("success", f"reached the goal radius after {it} iterations"), last, it)
+            return finish(
+                Outcome("success", f"reached the goal radius after {it} iterations"), last, it
+            )
         assert outcome is not None
         return finish(outcome, best, it)
 
@@ -239,7 +244,9 @@ class ImageSpaceRRT:
         if p < 0:
             return True
         theta_dot = tree.J_r[p] @ (tree.zdot[node] / S)
-        rates_ok = all(np.linalg.norm(theta_dot[a]) < self.options.settle_joint_velocity for a in arms)
+        rates_ok = all(
+            np.linalg.norm(theta_dot[a]) < self.options.settle_joint_velocity for a in arms
+        )
         return rates_ok and float(np.linalg.norm(tree.z[node] - z_d)) < self.options.settle_error
 
     # -- results --------------------------------------------------------------------------------
@@ -265,7 +272,9 @@ class ImageSpaceRRT:
             settle_from=N - settle_steps,
         )
 
-    def _result(self, outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed) -> PlanResult:
+    def _result(
+        self, outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed
+    ) -> PlanResult:
         settle = counters["settle"]
         traj = self._trajectory(tree, last, S, settle)
         d = np.linalg.norm(tree.z[: tree.size] - S * s_d, axis=1)
@@ -281,14 +290,35 @@ class ImageSpaceRRT:
             max_feature_drift=float(tree.drift[: tree.size].max()),
             min_mu=float(traj.mu.min()),
         )
-        return PlanResult(outcome, traj, stats, s_d.copy(), self.system.feature_names, S, seed, tree.export())
+        return PlanResult(
+            outcome, traj, stats, s_d.copy(), self.system.feature_names, S, seed, tree.export()
+        )
 
     def _trivial(self, q_init, s_d, S, outcome, t0, seed) -> PlanResult:
         robot = self.system.robot
         q = np.asarray(q_init, dtype=float).reshape(1, -1)
         m = self.system.m
-        traj = Trajectory(np.zeros(1), q, np.zeros((1, robot.nv)), np.full((1, m), np.nan),
-                          np.zeros((1, m)), np.zeros(1), 1)
-        stats = PlanStats(0, 0, time.perf_counter() - t0, dict.fromkeys(REJECTION_CAUSES, 0),
-                          0, 0, 0, math.inf, 0.0, 0.0)
-        return PlanResult(outcome, traj, stats, np.asarray(s_d, float), self.system.feature_names, S, seed, {})
+        traj = Trajectory(
+            np.zeros(1),
+            q,
+            np.zeros((1, robot.nv)),
+            np.full((1, m), np.nan),
+            np.zeros((1, m)),
+            np.zeros(1),
+            1,
+        )
+        stats = PlanStats(
+            0,
+            0,
+            time.perf_counter() - t0,
+            dict.fromkeys(REJECTION_CAUSES, 0),
+            0,
+            0,
+            0,
+            math.inf,
+            0.0,
+            0.0,
+        )
+        return PlanResult(
+            outcome, traj, stats, np.asarray(s_d, float), self.system.feature_names, S, seed, {}
+        )

@@ -176,9 +176,7 @@ class FreeFloatingRobot:
         orientation quaternion ``[x, y, z, w]`` (world from base; normalised here)."""
         theta = np.asarray(theta, dtype=float).reshape(-1)
         if theta.shape != (self.n_joints,):
-            raise ConfigurationError(
-                f"expected {self.n_joints} joint angles, got {theta.shape[0]}"
-            )
+            raise ConfigurationError(f"expected {self.n_joints} joint angles, got {theta.shape[0]}")
         quat = np.asarray(base_quaternion, dtype=float).reshape(4)
         norm = np.linalg.norm(quat)
         if not np.isfinite(norm) or norm < 1e-12:

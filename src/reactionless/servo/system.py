@@ -17,7 +17,11 @@ import pinocchio as pin
 
 from reactionless.errors import ModelError
 from reactionless.robot import FreeFloatingRobot, RobotState
-from reactionless.servo.reactionless import ReactionlessLaw, ReactionlessMap, modified_image_jacobian
+from reactionless.servo.reactionless import (
+    ReactionlessLaw,
+    ReactionlessMap,
+    modified_image_jacobian,
+)
 from reactionless.vision import FeatureSpec, Observation, PinholeCamera, PlanarTarget, observe
 
 __all__ = ["CameraMount", "EyeInHandSystem", "SystemState"]
@@ -115,7 +119,8 @@ class EyeInHandSystem:
     def observe(self, poses: Sequence[pin.SE3]) -> tuple[Observation, ...]:
         """What every camera sees from the given world-from-camera poses."""
         return tuple(
-            observe(m.camera, m.target, M, self.spec) for m, M in zip(self.mounts, poses, strict=True)
+            observe(m.camera, m.target, M, self.spec)
+            for m, M in zip(self.mounts, poses, strict=True)
         )
 
     def evaluate(self, q: np.ndarray) -> SystemState:

@@ -23,7 +23,7 @@ planner.
 """
 
 from reactionless.vision.camera import PinholeCamera
-from reactionless.vision.features import Z_MIN, FeatureSpec, Observation, observe
+from reactionless.vision.features import Z_MIN, FeatureSpec, Observation, feature_scale, observe
 from reactionless.vision.interaction import (
     moment_interaction,
     plane_coefficients,
@@ -32,17 +32,21 @@ from reactionless.vision.interaction import (
 )
 from reactionless.vision.moments import Moments, image_moments, polygon_moments
 from reactionless.vision.render import render_polygon
-from reactionless.vision.target import PlanarTarget
+from reactionless.vision.target import AREA_RTOL, EDGE_RTOL, PLANARITY_RTOL, PlanarTarget
 
 __all__ = [
     "PinholeCamera",
     "PlanarTarget",
+    "PLANARITY_RTOL",
+    "EDGE_RTOL",
+    "AREA_RTOL",
     "Moments",
     "polygon_moments",
     "image_moments",
     "render_polygon",
     "FeatureSpec",
     "Observation",
+    "feature_scale",
     "observe",
     "Z_MIN",
     "point_interaction",

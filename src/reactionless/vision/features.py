@@ -36,7 +36,7 @@ from reactionless.vision.camera import PinholeCamera
 from reactionless.vision.moments import Moments
 from reactionless.vision.target import PlanarTarget
 
-__all__ = ["FeatureSpec", "Observation", "observe", "Z_MIN"]
+__all__ = ["FeatureSpec", "Observation", "feature_scale", "observe", "Z_MIN"]
 
 Z_MIN = 1e-9
 """Depth [m] substituted for ``Z <= Z_MIN`` when a corner is behind the camera (flagged)."""
@@ -247,6 +247,7 @@ def observe(
         m20=a * (n20 + xg * xg),
         m11=a * (n11 + xg * yg),
         m02=a * (n02 + yg * yg),
+        centred=(a * n20, a * n11, a * n02),
     )
     return Observation(
         spec=spec,
@@ -260,3 +261,17 @@ def observe(
         in_front=in_front,
         in_image=in_image,
     )
+
+
+def feature_scale(desired: np.ndarray, n_cameras: int) -> np.ndarray:
+    """Per-feature scale ``S`` of the *scaled feature units* in which distances are taken
+    (DESIGN section 5): 1 for centroid and corner coordinates [px], ``1 / (2 sqrt(a_d))`` for
+    each camera's area [1/px], so that one scaled unit is about one pixel of image motion (a
+    square of side ``l`` changes its area by ``2 l dl``). ``desired`` is the stacked feature
+    vector of ``n_cameras`` equal blocks ``[xg, yg, a(, x, y)]``; areas are floored at 1e-12."""
+    desired = np.asarray(desired, dtype=float)
+    S = np.ones(desired.shape[0])
+    k = desired.shape[0] // n_cameras
+    for c in range(n_cameras):
+        S[c * k + 2] = 1.0 / (2.0 * np.sqrt(max(float(desired[c * k + 2]), 1e-12)))
+    return S

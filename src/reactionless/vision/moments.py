@@ -41,7 +41,7 @@ pixel square has second moment ``u^2 + 1/12`` rather than ``u^2``; the Sheppard 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -59,6 +59,9 @@ class Moments:
         m00: area [px^2].
         m10, m01: first-order moments [px^3].
         m20, m11, m02: second-order moments [px^4].
+        centred: ``(mu20, mu11, mu02)`` [px^4] when known more accurately than from the raw
+            moments (``polygon_moments`` sums them about a nearby point; far from the origin
+            ``m20 - m10^2/m00`` cancels digits). Computed from the raw moments when omitted.
 
     Derived quantities return NaN when the area is zero.
     """
@@ -69,6 +72,28 @@ class Moments:
     m20: float
     m11: float
     m02: float
+    centred: tuple[float, float, float] | None = None
+    _mu: tuple[float, float, float] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.centred is None:
+            m00 = self.m00
+            centred = (
+                (
+                    self.m20 - self.m10 * self.m10 / m00,
+                    self.m11 - self.m10 * self.m01 / m00,
+                    self.m02 - self.m01 * self.m01 / m00,
+                )
+                if m00 != 0.0
+                else (math.nan, math.nan, math.nan)
+            )
+        else:
+            if len(self.centred) != 3:
+                raise VisionError("centred moments must be (mu20, mu11, mu02)")
+            c20, c11, c02 = self.centred
+            centred = (float(c20), float(c11), float(c02))
+        object.__setattr__(self, "centred", centred)
+        object.__setattr__(self, "_mu", centred)
 
     @property
     def area(self) -> float:
@@ -93,17 +118,17 @@ class Moments:
     @property
     def mu20(self) -> float:
         """Centred moment ``m20 - m10^2/m00`` [px^4]."""
-        return self.m20 - self.m10 * self.xg
+        return self._mu[0]
 
     @property
     def mu11(self) -> float:
         """Centred moment ``m11 - m10 m01/m00`` [px^4]."""
-        return self.m11 - self.m10 * self.yg
+        return self._mu[1]
 
     @property
     def mu02(self) -> float:
         """Centred moment ``m02 - m01^2/m00`` [px^4]."""
-        return self.m02 - self.m01 * self.yg
+        return self._mu[2]
 
     @property
     def n20(self) -> float:
@@ -121,7 +146,7 @@ class Moments:
         return _div(self.mu02, self.m00)
 
     def as_array(self) -> np.ndarray:
-        """``[m00, m10, m01, m20, m11, m02]`` as a (6,) array."""
+        """``[m00, m10, m01, m20, m11, m02]`` as a (6,) array (raw moments only)."""
         return np.array([self.m00, self.m10, self.m01, self.m20, self.m11, self.m02])
 
     def affine(self, sx: float, sy: float, tx: float, ty: float) -> Moments:
@@ -139,6 +164,7 @@ class Moments:
             m20=j * (sx * sx * self.m20 + 2.0 * sx * tx * m10 + tx * tx * m00),
             m11=j * (sx * sy * self.m11 + sx * ty * m10 + tx * sy * m01 + tx * ty * m00),
             m02=j * (sy * sy * self.m02 + 2.0 * sy * ty * m01 + ty * ty * m00),
+            centred=(j * sx * sx * self.mu20, j * sx * sy * self.mu11, j * sy * sy * self.mu02),
         )
 
 
@@ -183,8 +209,9 @@ def polygon_moments(vertices: np.ndarray) -> Moments:
     x1, y1 = np.roll(x, -1), np.roll(y, -1)
     sums = _green_sums(x, y, x1, y1)
     sign = -1.0 if sums[0] < 0.0 else 1.0
-    centred = Moments(*(sign * s for s in sums))
-    return centred.affine(1.0, 1.0, float(ref[0]), float(ref[1]))
+    m00, m10, m01, m20, m11, m02 = (sign * v for v in sums)
+    about_ref = Moments(m00, m10, m01, m20, m11, m02)  # centred moments about ref: accurate
+    return about_ref.affine(1.0, 1.0, float(ref[0]), float(ref[1]))
 
 
 def image_moments(

@@ -7,19 +7,21 @@ world coordinates (DESIGN.md section 1; the paper uses a rectangle). Its plane i
 
     n^\\top X = d \\qquad (|n| = 1,\\ d\\ [m]),
 
-with the unit normal ``n`` oriented by the right-hand rule over the corner order (the corners turn
-counter-clockwise seen from the side ``n`` points to), computed as the normalised Newell vector
-``sum_i X_i x X_{i+1}``. The camera-frame plane ``n_c^T X_c = d_c`` gives the coefficients
-``1/Z = A x + B y + C`` of Chaumette, "Image moments: a general and useful set of features for
-visual servoing", IEEE T-RO 20(4), 2004 (see ``interaction.plane_coefficients``).
+with the unit normal ``n`` of the least-squares plane (SVD), oriented by the right-hand rule over
+the corner order: the corners turn counter-clockwise seen from the side ``n`` points to (for an
+exactly planar polygon, ``n`` is the normalised Newell vector ``sum_i X_i x X_{i+1}``). The
+camera-frame plane ``n_c^T X_c = d_c`` gives the coefficients ``1/Z = A x + B y + C`` of Chaumette,
+"Image moments: a general and useful set of features for visual servoing", IEEE T-RO 20(4), 2004
+(see ``interaction.plane_coefficients``).
 
 Validation tolerances (relative to the diameter ``D``, the largest distance between two corners):
 
 - planarity: every corner within ``PLANARITY_RTOL * D`` = 1e-6 D of the least-squares plane
   (0.2 um for a 0.2 m target; the interaction matrix assumes an exactly planar object, and an
   off-plane error ``delta`` perturbs it by about ``delta / Z`` relative);
-- non-degeneracy: every edge longer than ``EDGE_RTOL * D`` = 1e-9 D (no repeated corner) and
-  polygon area above ``AREA_RTOL * D**2`` = 1e-9 D^2 (corners not all collinear);
+- non-degeneracy: every edge longer than ``EDGE_RTOL * D`` = 1e-9 D (no repeated corner), some
+  corner farther than ``EDGE_RTOL * D`` from the best-fit line (not all collinear), and polygon
+  area above ``AREA_RTOL * D**2`` = 1e-9 D^2;
 - simplicity: no two non-adjacent edges intersect or touch, and no two adjacent edges fold back
   onto each other (orientation tests with tolerance ``1e-12 D^2``).
 """
@@ -66,7 +68,6 @@ class PlanarTarget:
     normal: np.ndarray = field(init=False, repr=False)
     offset: float = field(init=False, repr=False)
     area: float = field(init=False, repr=False)
-    _next: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         corners = np.array(self.corners, dtype=float)  # copy
@@ -102,23 +103,26 @@ class PlanarTarget:
             raise VisionError(
                 f"degenerate target: corners {i_short} and {(i_short + 1) % k} coincide"
             )
+        spread = float(np.abs(uv[:, 1]).max())  # distance from the best-fit line (axis e1)
+        if spread <= EDGE_RTOL * diameter:
+            raise VisionError("degenerate target: corners collinear")
         nxt = np.roll(np.arange(k), -1)
         signed_area = 0.5 * float(np.sum(uv[:, 0] * uv[nxt, 1] - uv[nxt, 0] * uv[:, 1]))
         _check_simple(uv, _ORIENT_RTOL * diameter**2, _ORIENT_RTOL * diameter)
         if abs(signed_area) <= AREA_RTOL * diameter**2:
             raise VisionError(
-                f"degenerate target: area {abs(signed_area):.3g} m^2 (corners collinear)"
+                f"degenerate target: area {abs(signed_area):.3g} m^2, below "
+                f"{AREA_RTOL:g} x diameter^2"
             )
         normal = n_fit if signed_area > 0 else -n_fit
         normal = normal / np.linalg.norm(normal)
         offset = float(normal @ corners.mean(axis=0))
-        for arr in (corners, normal, nxt):
+        for arr in (corners, normal):
             arr.flags.writeable = False
         object.__setattr__(self, "corners", corners)
         object.__setattr__(self, "normal", normal)
         object.__setattr__(self, "offset", offset)
         object.__setattr__(self, "area", abs(signed_area))
-        object.__setattr__(self, "_next", nxt)
 
     @classmethod
     def rectangle(
@@ -151,7 +155,7 @@ class PlanarTarget:
         n = n / n_norm
         u_plane = u - (u @ n) * n
         u_norm = np.linalg.norm(u_plane)
-        if not np.isfinite(u_norm) or u_norm < 1e-9 * max(np.linalg.norm(u), 1e-300):
+        if not np.isfinite(u_norm) or u_norm < 1e-9 * max(float(np.linalg.norm(u)), 1e-300):
             raise VisionError("rectangle 'up' must not be parallel to the normal")
         e_h = u_plane / u_norm
         e_w = np.cross(e_h, n)

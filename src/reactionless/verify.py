@@ -1,0 +1,159 @@
+"""Independent re-check of a plan from its file alone (``reactionless verify``).
+
+Nothing the planner computed is trusted: the robot is rebuilt from the stored URDF, momentum and
+base rotation are recomputed with Pinocchio at every sample, the targets are re-projected
+through the camera poses, and consecutive samples are re-integrated from their velocities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
+from reactionless.planfile import PlanFile
+from reactionless.servo import EyeInHandSystem
+from reactionless.vision import FeatureSpec, feature_scale
+
+__all__ = ["Check", "Verdict", "verify_plan", "THRESHOLDS"]
+
+#: Default thresholds of the checks (units in the check names).
+THRESHOLDS = {
+    "momentum": 1e-9,  # [kg m/s, kg m^2/s]
+    "base_angular_velocity": 1e-10,  # [rad/s], recomputed from momentum
+    "base_velocity_consistency": 1e-9,  # stored vs recomputed base twist [m/s, rad/s]
+    "total_base_reaction": 1e-10,  # [rad]
+    "attitude_drift": 1e-10,  # [rad]
+    "feature_reprojection": 1e-6,  # [px, px^2 scaled]
+    "integration_consistency": 1e-9,  # [m, rad]
+    "final_error": 1.0,  # [px] per camera
+    "final_joint_velocity": 1e-3,  # [rad/s] per arm
+    "time_consistency": 1e-12,  # [s]
+}
+
+
+@dataclass(frozen=True)
+class Check:
+    """One verified property: ``value`` must be ``<= threshold`` (``< `` for final error)."""
+
+    name: str
+    value: float
+    threshold: float
+    unit: str
+    passed: bool
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """All checks of a plan; ``passed`` only when every check holds."""
+
+    path: str
+    status: str
+    checks: tuple[Check, ...]
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def to_dict(self) -> dict:
+        return {
+            "plan_file": self.path,
+            "status": self.status,
+            "passed": self.passed,
+            "checks": [c.__dict__ for c in self.checks],
+        }
+
+
+def verify_plan(plan: PlanFile, thresholds: dict[str, float] | None = None) -> Verdict:
+    """Re-check every property of a plan file; see :data:`THRESHOLDS`."""
+    th = dict(THRESHOLDS) | (thresholds or {})
+    robot = plan.robot()
+    mounts = plan.mounts()
+    names = plan.meta["feature_names"]
+    per_cam = len(names) // len(mounts)
+    corner = None
+    if per_cam == 5:
+        corner = int(names[3].split(".")[-2][1:])
+    system = EyeInHandSystem(robot, mounts, FeatureSpec(corner))
+    if list(system.feature_names) != list(names):
+        raise ValueError("feature names in the file do not match its cameras")
+    Q = plan.configurations()
+    V = plan.velocities_local()
+    a = plan.arrays
+    dt = float(plan.meta["dt"])
+    N = plan.n_samples
+    arms = [np.asarray(x) for x in plan.meta.get("arm_joints", [])] or list(robot.arm_joints)
+
+    mom = 0.0
+    w_rec = np.zeros((N, 3))
+    twist_err = 0.0
+    integ = 0.0
+    for i in range(1, N):
+        st = robot.evaluate(Q[i - 1])
+        h = robot.centroidal_momentum(Q[i - 1], V[i])
+        mom = max(mom, float(np.abs(h).max()))
+        tb = st.base_twist(V[i, 6:])
+        twist_err = max(twist_err, float(np.abs(tb - V[i, :6]).max()))
+        w_rec[i] = st.base_rotation @ tb[3:]
+        q_next = pin.integrate(robot.model, Q[i - 1], V[i] * dt)
+        integ = max(integ, float(np.abs(pin.difference(robot.model, Q[i], q_next)).max()))
+    R0 = pin.Quaternion(Q[0, 3:7]).toRotationMatrix()
+    drift = max(
+        float(np.linalg.norm(pin.log3(R0.T @ pin.Quaternion(qi[3:7]).toRotationMatrix())))
+        for qi in Q
+    )
+    feats = np.array([system.features(qi) for qi in Q])
+    s_d = a["desired_features"]
+    scale = feature_scale(s_d, len(mounts))
+    reproj = float(np.abs((feats - a["features"]) * scale).max())
+    theta = a["joint_positions"]
+    lim_ok = bool(np.all(theta >= robot.lower) and np.all(theta <= robot.upper))
+    worst_lim = float(max(np.max(robot.lower - theta), np.max(theta - robot.upper)))
+    fov_bad = 0
+    for qi in Q:
+        obs = system.observe([robot.frame_placement(qi, m.frame) for m in mounts])
+        fov_bad += sum(not o.visible for o in obs)
+    final_err = per_camera_errors(feats[-1], s_d, scale, len(mounts))
+    final_vel = per_arm_norms(a["joint_velocities"][-1], arms)
+    tbr = total_base_reaction(w_rec, dt)
+    tcons = float(np.abs(a["time"] - np.arange(N) * dt).max())
+
+    def c(name, value, unit, detail="", strict=False):
+        t = th[name]
+        ok = bool(np.isfinite(value) and (value < t if strict else value <= t))
+        return Check(name, float(value), t, unit, ok, detail)
+
+    checks = [
+        c("momentum", mom, "kg m/s | kg m^2/s", "max |total momentum| at (q[i-1], v[i])"),
+        c(
+            "base_angular_velocity",
+            float(np.linalg.norm(w_rec, axis=1).max()),
+            "rad/s",
+            "max |w_base| from zero momentum and the stored joint rates",
+        ),
+        c("base_velocity_consistency", twist_err, "m/s | rad/s", "stored vs recomputed base twist"),
+        c("total_base_reaction", tbr, "rad", "sum |w_base| dt"),
+        c("attitude_drift", drift, "rad", "max rotation of the base from the start"),
+        c("feature_reprojection", reproj, "px", "stored vs re-projected features"),
+        c("integration_consistency", integ, "m | rad", "q[i] vs integrate(q[i-1], v[i] dt)"),
+        c("time_consistency", tcons, "s", "time[i] = i dt"),
+        Check(
+            "joint_limits", worst_lim, 0.0, "rad", lim_ok, "max excess over the limits (<= 0 holds)"
+        ),
+        Check(
+            "field_of_view",
+            float(fov_bad),
+            0.0,
+            "samples",
+            fov_bad == 0,
+            "camera views with a corner behind the camera or outside the image",
+        ),
+    ]
+    for k, e in enumerate(final_err):
+        checks.append(c("final_error", e, "px", f"camera {mounts[k].name}", strict=True))
+    for k, v in enumerate(final_vel):
+        checks.append(c("final_joint_velocity", v, "rad/s", f"arm {k + 1}"))
+    return Verdict(plan.path, plan.meta["outcome"]["status"], tuple(checks))
