@@ -186,8 +186,8 @@ def test_physical_variant_inertias_satisfy_triangle_inequality(physical_robot):
 
 def test_table1_masses_match_the_paper(robot):
     masses = robot.link_masses
-    assert masses["root_joint"] == 500.0
-    arm = [masses[f"arm1_joint{i}"] for i in range(1, 8)]
+    assert masses["base"] == 500.0
+    arm = [masses[f"arm1_link{i}"] for i in range(1, 8)]
     assert arm == [3.0, 0.63, 0.756, 6.85, 7.606, 0.653, 0.0]
     assert robot.total_mass == pytest.approx(538.99)
 

@@ -15,12 +15,36 @@ try:
 except _metadata.PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+source"
 
-from reactionless.errors import ReactionlessError  # noqa: E402
-from reactionless.planner import ImageSpaceRRT, PlannerOptions, PlanResult  # noqa: E402
-from reactionless.robot import FreeFloatingRobot, RobotState  # noqa: E402
-from reactionless.scenario import Scenario, load_scenario  # noqa: E402
-from reactionless.servo import CameraMount, EyeInHandSystem, ReactionlessLaw  # noqa: E402
-from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget  # noqa: E402
+# Public names, imported lazily so that ``import reactionless.vision`` loads only its layer.
+_LAZY = {
+    "ReactionlessError": "reactionless.errors",
+    "ImageSpaceRRT": "reactionless.planner",
+    "PlannerOptions": "reactionless.planner",
+    "PlanResult": "reactionless.planner",
+    "FreeFloatingRobot": "reactionless.robot",
+    "RobotState": "reactionless.robot",
+    "Scenario": "reactionless.scenario",
+    "load_scenario": "reactionless.scenario",
+    "CameraMount": "reactionless.servo",
+    "EyeInHandSystem": "reactionless.servo",
+    "ReactionlessLaw": "reactionless.servo",
+    "FeatureSpec": "reactionless.vision",
+    "PinholeCamera": "reactionless.vision",
+    "PlanarTarget": "reactionless.vision",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'reactionless' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
 
 __all__ = [
     "CameraMount",

@@ -89,6 +89,10 @@ def cmd_robot(args: argparse.Namespace) -> int:
         "min_eig_full_mass_matrix": float(np.linalg.eigvalsh(st.mass_matrix).min()),
         "home_singularity_index": mus,
     }
+    if args.figure:
+        from reactionless.figures import draw_model
+
+        draw_model(robot, sc.mounts, q, args.figure)
     if args.json:
         print(json.dumps(info, indent=2))
         return EXIT_OK
@@ -99,7 +103,9 @@ def cmd_robot(args: argparse.Namespace) -> int:
         "link masses [kg] " + ", ".join(f"{k}: {v:g}" for k, v in robot.link_masses.items()),
         f"camera frames    {', '.join(robot.camera_frames)}",
         "home camera positions [m]  "
-        + "; ".join(np.array2string(p.translation, precision=3) for p in st.camera_poses),
+        + "; ".join(
+            "(" + ", ".join(f"{x:.3f}" for x in p.translation + 0.0) + ")" for p in st.camera_poses
+        ),
         f"base block H_b   eigenvalues {_fmt(min(info['base_block_eigenvalues']))} .. "
         f"{_fmt(max(info['base_block_eigenvalues']))}, condition {info['cond_base_block']:.3g}",
         f"coupling I~_bm   condition {info['cond_coupling_inertia']:.3g}",
@@ -349,6 +355,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--urdf", action="store_true", help="print the URDF text instead")
+    r.add_argument(
+        "--figure", metavar="PNG", help="also draw the robot at home with its camera frusta"
+    )
     r.set_defaults(func=cmd_robot)
 
     s = sub.add_parser(
@@ -385,7 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         choices=[6, 10],
         default=None,
-        help="6 (centroid and area per camera) or 10 (plus one corner); default: the scenario's, else 6",
+        help="6 (centroid and area per camera) or 10 (plus one corner); "
+        "default: the scenario's, else 6",
     )
     pl.add_argument(
         "--seed", type=int, default=0, help="random seed (default 0); same seed, same plan"

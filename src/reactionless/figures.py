@@ -22,7 +22,7 @@ from reactionless.planfile import PlanFile, atomic_write_bytes  # noqa: E402
 from reactionless.servo import EyeInHandSystem  # noqa: E402
 from reactionless.vision import FeatureSpec, feature_scale  # noqa: E402
 
-__all__ = ["draw_figures", "robot_polylines", "draw_robot"]
+__all__ = ["draw_figures", "robot_polylines", "draw_robot", "draw_model"]
 
 DPI = 90
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -244,3 +244,47 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
     fig.tight_layout()
     written.append(_save(fig, out / "fig7b_mu.png"))
     return written
+
+
+def draw_model(robot, mounts, q: np.ndarray, path: str | Path, depth: float = 2.0) -> Path:
+    """The robot at ``q`` with each camera's frustum out to ``depth`` [m] and its target
+    (the picture of ``docs/model.md``; ``reactionless robot --figure PATH``)."""
+    fig = plt.figure(figsize=(7.5, 6))
+    ax = fig.add_subplot(projection="3d")
+    pts = [draw_robot(ax, robot, q, COLORS[0], 1.0, "robot at home")]
+    for k, m in enumerate(mounts):
+        M = robot.frame_placement(q, m.frame)
+        cam = m.camera
+        px = np.array(
+            [
+                [-0.5, -0.5],
+                [cam.width - 0.5, -0.5],
+                [cam.width - 0.5, cam.height - 0.5],
+                [-0.5, cam.height - 0.5],
+            ]
+        )
+        xy = cam.to_normalized(px)
+        far = np.hstack([xy * depth, np.full((4, 1), depth)]) @ M.rotation.T + M.translation
+        o = M.translation
+        for c in far:
+            ax.plot(*np.vstack([o, c]).T, color=COLORS[1], lw=0.8)
+        ax.plot(
+            *np.vstack([far, far[:1]]).T,
+            color=COLORS[1],
+            lw=0.8,
+            label="camera frusta" if k == 0 else None,
+        )
+        for j, col in enumerate(("r", "g", "b")):  # camera axes x (image right), y (down), z
+            ax.plot(*np.vstack([o, o + 0.6 * M.rotation[:, j]]).T, color=col, lw=2)
+        tc = np.vstack([m.target.corners, m.target.corners[:1]])
+        ax.plot(*tc.T, color="red", lw=1.5, label="targets" if k == 0 else None)
+        ax.text(*(o + [0, 0, 0.4]), m.name, fontsize=8)
+        pts += [far, m.target.corners]
+    _set_equal(ax, np.vstack(pts))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.view_init(elev=35, azim=-60)
+    ax.set_title("Dual-arm robot at home; camera axes x red, y green, z blue")
+    ax.legend(loc="upper left", fontsize=8)
+    return _save(fig, Path(path))

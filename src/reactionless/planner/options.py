@@ -53,11 +53,11 @@ class PlannerOptions:
     radius: float = 1.0
     alpha_deg: float = 60.0
     direction_criterion: bool = True
-    gain: float = 1.0
+    gain: float = 0.4
     beta: float = 0.5
     a_bound: float = 20.0
     dt: float = 0.1
-    mu_min: float = 0.0
+    mu_min: float = 1e5
     joint_margin: float = 0.0
     image_margin: float = 0.0
     max_iterations: int = 20_000

@@ -289,11 +289,20 @@ class FreeFloatingRobot:
 
     @cached_property
     def link_masses(self) -> dict[str, float]:
-        """Mass [kg] of every body, keyed by the joint that carries it ("root_joint": base)."""
-        return {
-            self.model.names[i]: float(self.model.inertias[i].mass)
-            for i in range(1, self.model.njoints)
-        }
+        """Mass [kg] of every link (the URDF link that each joint carries; the root link is the
+        base)."""
+        out = {}
+        for i in range(1, self.model.njoints):
+            link = next(
+                (
+                    f.name
+                    for f in self.model.frames
+                    if f.type == pin.FrameType.BODY and f.parentJoint == i
+                ),
+                self.model.names[i],
+            )
+            out[link] = float(self.model.inertias[i].mass)
+        return out
 
     def __repr__(self) -> str:
         return (

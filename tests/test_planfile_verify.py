@@ -1,0 +1,160 @@
+"""Plan files (DESIGN section 6) and the independent verifier."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from reactionless.errors import PlanFileError
+from reactionless.planfile import ARRAY_KEYS, META_KEYS, read_plan, write_plan
+from reactionless.planner import ImageSpaceRRT
+from reactionless.scenario import load_scenario
+from reactionless.verify import verify_plan
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    sc = load_scenario("symmetric")
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.success
+    path = tmp_path_factory.mktemp("plan") / "plan.npz"
+    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    return sc, res, path
+
+
+def test_round_trip_keeps_every_array_and_meta(planned):
+    sc, res, path = planned
+    plan = read_plan(path)
+    for k in ARRAY_KEYS:
+        assert k in plan.arrays
+    for k in META_KEYS:
+        assert k in plan.meta
+    assert plan.meta["format"] == "reactionless-plan" and plan.meta["version"] == 1
+    assert plan.meta["joint_names"] == list(sc.robot.joint_names)
+    assert plan.meta["feature_names"] == list(res.feature_names)
+    assert np.array_equal(plan.configurations(), res.trajectory.q)
+    np.testing.assert_allclose(plan.velocities_local(), res.trajectory.v, atol=1e-15)
+    assert np.array_equal(plan["desired_features"], res.desired_features)
+    assert plan.meta["outcome"]["status"] == "success"
+    assert plan.meta["stats"]["nodes"] == res.stats.nodes
+    # the robot is rebuilt from the stored URDF alone
+    assert plan.robot().urdf == sc.robot.urdf
+    q = np.concatenate(
+        [plan["base_position"][0], plan["base_quaternion"][0], plan["joint_positions"][0]]
+    )
+    assert np.array_equal(q, sc.q_init)
+
+
+def test_verify_passes_on_a_plan(planned):
+    _, _, path = planned
+    verdict = verify_plan(read_plan(path))
+    assert verdict.passed, [c for c in verdict.checks if not c.passed]
+    names = {c.name for c in verdict.checks}
+    assert {
+        "momentum",
+        "attitude_drift",
+        "feature_reprojection",
+        "joint_limits",
+        "field_of_view",
+        "integration_consistency",
+        "final_error",
+        "final_joint_velocity",
+    } <= names
+
+
+def _tamper(path, tmp_path, key, fn):
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays[key] = fn(arrays[key].copy())
+    out = tmp_path / f"tampered_{key}.npz"
+    np.savez(out, **arrays)
+    return read_plan(out)
+
+
+def test_verify_fails_on_a_perturbed_joint_velocity(planned, tmp_path):
+    _, _, path = planned
+
+    def bump(a):
+        a[len(a) // 2, 3] += 1e-3
+        return a
+
+    verdict = verify_plan(_tamper(path, tmp_path, "joint_velocities", bump))
+    failed = {c.name for c in verdict.checks if not c.passed}
+    assert not verdict.passed
+    assert {"momentum", "integration_consistency"} <= failed
+
+
+def test_verify_fails_on_a_rotated_base(planned, tmp_path):
+    _, _, path = planned
+
+    def rotate(a):
+        half = 0.5 * 1e-4  # 1e-4 rad about z from the middle on
+        n = len(a) // 2
+        a[n:] = [[0, 0, np.sin(half), np.cos(half)]] * (len(a) - n)
+        return a
+
+    verdict = verify_plan(_tamper(path, tmp_path, "base_quaternion", rotate))
+    failed = {c.name for c in verdict.checks if not c.passed}
+    assert {"attitude_drift", "integration_consistency", "feature_reprojection"} <= failed
+
+
+def test_failed_plan_is_written_with_its_outcome(tmp_path):
+    sc = load_scenario("symmetric")
+    opts = replace(sc.options, max_iterations=40)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    path = write_plan(tmp_path / "partial.npz", res, sc.robot, sc.mounts, opts, sc.data)
+    plan = read_plan(path)
+    assert plan.meta["outcome"]["status"] == "failure"
+    verdict = verify_plan(plan)
+    # physics holds along the partial; only the final-error check fails
+    failed = {c.name for c in verdict.checks if not c.passed}
+    assert failed == {"final_error"} or failed <= {"final_error", "final_joint_velocity"}
+    assert "final_error" in failed
+
+
+def test_write_is_atomic_and_leaves_no_temporary(planned, tmp_path):
+    sc, res, _ = planned
+    path = tmp_path / "p.npz"
+    path.write_bytes(b"old")
+    write_plan(path, res, sc.robot, sc.mounts, sc.options)
+    assert read_plan(path).meta["format"] == "reactionless-plan"
+    assert [p.name for p in tmp_path.iterdir()] == ["p.npz"]
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda p: None, "no such plan file"),
+        (lambda p: p.write_bytes(b"PK\x03\x04garbage"), "truncated or corrupted"),
+        (lambda p: np.savez(p, time=np.zeros(2)), "missing key 'meta'"),
+        (
+            lambda p: np.savez(p, meta=np.array(json.dumps({"format": "x"}))),
+            "not a reactionless plan",
+        ),
+        (
+            lambda p: np.savez(
+                p, meta=np.array(json.dumps({"format": "reactionless-plan", "version": 9}))
+            ),
+            "unsupported plan format version 9",
+        ),
+        (lambda p: np.savez(p, meta=np.array([{"a": 1}], dtype=object)), "pickled"),
+    ],
+)
+def test_bad_plan_files_are_refused_with_one_line(tmp_path, make, message):
+    p = tmp_path / "bad.npz"
+    make(p)
+    with pytest.raises(PlanFileError, match=message) as exc:
+        read_plan(p)
+    assert "\n" not in str(exc.value)
+
+
+def test_truncated_real_plan_is_refused(planned, tmp_path):
+    _, _, path = planned
+    data = path.read_bytes()
+    p = tmp_path / "cut.npz"
+    p.write_bytes(data[: len(data) // 2])
+    with pytest.raises(PlanFileError):
+        read_plan(p)

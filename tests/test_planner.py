@@ -1,0 +1,257 @@
+"""The image-space RRT: criteria, local planner, constraints, budgets, determinism, Table II."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from reactionless.errors import OptionsError
+from reactionless.planner import (
+    ImageSpaceRRT,
+    PlannerOptions,
+    Tree,
+    direction_mask,
+    local_plan,
+    select_parent,
+)
+from reactionless.scenario import load_scenario
+
+TABLE_II_ROWS = [
+    ("symmetric", 6),
+    ("symmetric", 10),
+    ("moderately-unsymmetric", 6),
+    ("moderately-unsymmetric", 10),
+    ("extremely-unsymmetric", 6),
+]
+
+
+@pytest.fixture(scope="module")
+def sym():
+    return load_scenario("symmetric")
+
+
+# -- direction and distance criteria ------------------------------------------------------------
+def test_direction_cone_inside_outside_and_root():
+    # root at 0; node 1 heads along +x from the root; node 2 heads along +y from node 1
+    z = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    parent = np.array([-1, 0, 1])
+    alpha = np.deg2rad(30)
+    c = np.cos(alpha)
+    # goal 29 deg off node 1's heading: inside its cone; 31 deg: outside
+    for ang, inside in ((29.0, True), (31.0, False)):
+        a = np.deg2rad(ang)
+        g = z[1] + 10 * np.array([np.cos(a), np.sin(a)])
+        m = direction_mask(z[:2], parent[:2], g, c)
+        assert m[0]  # the root is always a candidate
+        assert m[1] == inside
+    # a goal behind every node: only the root remains
+    choice = select_parent(z, parent, np.array([-5.0, -5.0]), c)
+    assert choice.index == 0 and choice.root_only
+    # without the criterion the nearest node wins
+    assert select_parent(z, parent, np.array([1.1, 1.2]), None).index == 2
+    # with it, node 2 (heading +y) accepts a goal straight ahead
+    assert select_parent(z, parent, np.array([1.0, 3.0]), c).index == 2
+
+
+def test_select_parent_respects_exclusion():
+    z = np.array([[0.0, 0.0], [1.0, 0.0]])
+    parent = np.array([-1, 0])
+    g = np.array([2.0, 0.0])
+    assert select_parent(z, parent, g, None).index == 1
+    assert select_parent(z, parent, g, None, exclude=np.array([False, True])).index == 0
+    assert select_parent(z, parent, g, None, exclude=np.array([True, True])).index == -1
+
+
+# -- local planner (eq. 3) ----------------------------------------------------------------------
+def test_local_planner_bounds_the_velocity_change():
+    rng = np.random.default_rng(31)
+    beta, a_bound = 0.5, 20.0
+    for _ in range(200):
+        zp, zr, zd = rng.normal(size=(3, 6)) * rng.uniform(0.1, 500)
+        new = local_plan(zp, zd, zr, 0.4, beta, a_bound)
+        u = -0.4 * (zp - zr) - zd
+        step = np.linalg.norm(new - zd)
+        assert step <= beta * a_bound * (1 + 1e-12)
+        assert step == pytest.approx(beta * min(np.linalg.norm(u), a_bound), rel=1e-12)
+        cos = (new - zd) @ u / (step * np.linalg.norm(u))
+        assert cos == pytest.approx(1.0, abs=1e-12)  # towards -lambda e - s_dot_p
+
+
+def test_local_planner_converges_to_the_goal():
+    z, zdot = np.array([100.0, -50.0, 30.0]), np.zeros(3)
+    goal = np.zeros(3)
+    dt = 0.1
+    for _ in range(600):
+        zdot = local_plan(z, zdot, goal, 0.4, 0.5, 20.0)
+        z = z + zdot * dt
+    assert np.linalg.norm(z) < 1e-3 and np.linalg.norm(zdot) < 1e-3
+
+
+# -- constraints just inside and just outside ---------------------------------------------------
+def test_each_constraint_just_inside_and_just_outside(sym):
+    system = sym.system()
+    st = system.evaluate(sym.q_init)
+    mu = st.mu
+    assert ImageSpaceRRT(system, replace(sym.options, mu_min=mu * (1 - 1e-9))).check(st) is None
+    assert (
+        ImageSpaceRRT(system, replace(sym.options, mu_min=mu * (1 + 1e-9))).check(st)
+        == "singularity"
+    )
+    # field of view: the margin that puts the nearest corner exactly on the bound
+    uv = np.vstack([o.corners_px for o in st.observations])
+    cam = sym.mounts[0].camera
+    slack = min(
+        (uv[:, 0] + 0.5).min(),
+        (cam.width - 0.5 - uv[:, 0]).min(),
+        (uv[:, 1] + 0.5).min(),
+        (cam.height - 0.5 - uv[:, 1]).min(),
+    )
+    inside = ImageSpaceRRT(system, replace(sym.options, image_margin=slack - 1e-6))
+    outside = ImageSpaceRRT(system, replace(sym.options, image_margin=slack + 1e-6))
+    assert inside.check(st) is None
+    assert outside.check(st) == "field_of_view"
+    # joint limits: joint 3 just inside / just outside the upper limit
+    robot = sym.robot
+    for delta, expected in ((-1e-9, None), (1e-9, "joint_limit")):
+        q = sym.q_init.copy()
+        q[7 + 3] = robot.upper[3] + delta
+        st_q = system.evaluate(q)
+        got = ImageSpaceRRT(system, sym.options).check(st_q)
+        assert got == expected or (expected is None and got != "joint_limit")
+    # joint margin moves the bound inwards
+    q = sym.q_init.copy()
+    q[7] = robot.upper[0] - 0.05
+    assert (
+        ImageSpaceRRT(system, replace(sym.options, joint_margin=0.1)).check(system.evaluate(q))
+        == "joint_limit"
+    )
+
+
+def test_nan_never_enters_the_tree(sym):
+    """Extending with a corrupted parent map is a numerical rejection, counted."""
+    system = sym.system()
+    planner = ImageSpaceRRT(system, sym.options)
+    st = system.evaluate(sym.q_init)
+    from reactionless.vision import feature_scale
+
+    S = feature_scale(sym.desired_features, 2)
+    tree = Tree(system.m, sym.robot.nq, sym.robot.n_joints)
+    J_r = st.law.J_r.copy()
+    J_r[0, 0] = np.nan
+    tree.add(-1, S * st.features, np.zeros(system.m), st.robot.q, J_r, st.B_r, st.mu)
+    node, cause = planner._extend(tree, 0, S * sym.desired_features, S)
+    assert node == -1 and cause == "numerical" and tree.size == 1
+
+
+# -- budgets, outcomes, determinism -------------------------------------------------------------
+def test_small_budget_gives_failure_with_best_partial(sym):
+    opts = replace(sym.options, max_iterations=60)
+    res = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features, seed=0)
+    assert res.outcome.status == "failure" and "iteration budget" in res.outcome.reason
+    assert res.stats.iterations == 60
+    tr = res.trajectory
+    assert len(tr) > 1
+    # the partial ends at the best node reached
+    d_end = np.linalg.norm((tr.features[-1] - res.desired_features) * res.feature_scale)
+    assert d_end == pytest.approx(res.stats.best_distance, abs=1e-6)
+    assert d_end < np.linalg.norm((tr.features[0] - res.desired_features) * res.feature_scale)
+
+
+def test_time_budget_is_honoured(sym):
+    opts = replace(sym.options, time_limit=0.05, max_iterations=10**9)
+    res = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features, seed=0)
+    assert res.outcome.status == "failure" and "time budget" in res.outcome.reason
+    assert res.stats.wall_time_s < 0.05 + 0.5
+
+
+def test_should_stop_interrupts(sym):
+    calls = {"n": 0}
+
+    def stop():
+        calls["n"] += 1
+        return calls["n"] > 30
+
+    res = ImageSpaceRRT(sym.system(), sym.options).plan(
+        sym.q_init, sym.desired_features, seed=0, should_stop=stop
+    )
+    assert res.outcome.status == "interrupted" and res.stats.iterations == 30
+
+
+def test_same_seed_same_plan_bit_for_bit(sym):
+    opts = replace(sym.options, max_iterations=300)
+    a = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features, seed=7)
+    b = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features, seed=7)
+    c = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features, seed=8)
+    for k in ("q", "v", "features", "feature_velocities", "mu"):
+        assert np.array_equal(getattr(a.trajectory, k), getattr(b.trajectory, k))
+    for k in a.tree:
+        assert np.array_equal(a.tree[k], b.tree[k])
+    assert not np.array_equal(a.tree["tree_features"][:50], c.tree["tree_features"][:50])
+
+
+def test_invalid_start_is_a_failure_outcome(sym):
+    opts = replace(sym.options, mu_min=1e12)
+    res = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features)
+    assert res.outcome.status == "failure" and res.outcome.reason.startswith("invalid start")
+    assert len(res.trajectory) == 1
+
+
+def test_tree_grows_by_doubling_and_backtracks():
+    t = Tree(2, 3, 1, capacity=16)
+    for i in range(40):
+        t.add(
+            i - 1, np.full(2, i), np.zeros(2), np.zeros(3), np.zeros((1, 2)), np.zeros((6, 2)), 1.0
+        )
+    assert t.size == 40 and t.capacity == 64
+    assert list(t.path_to(5)) == [0, 1, 2, 3, 4, 5]
+    assert np.array_equal(t.z[39], [39, 39])
+
+
+def test_options_are_validated():
+    for bad in (
+        {"dt": -0.1},
+        {"alpha_deg": 0.0},
+        {"alpha_deg": 181.0},
+        {"goal_bias_period": 0},
+        {"radius": 0.0},
+        {"beta": 1.5},
+        {"gain": float("nan")},
+        {"feature_update": "guess"},
+        {"max_iterations": 0},
+    ):
+        with pytest.raises(OptionsError):
+            PlannerOptions(**bad)
+    with pytest.raises(OptionsError, match="did you mean 'alpha_deg'"):
+        PlannerOptions.from_dict({"alpha_dg": 30})
+
+
+def test_integrated_feature_update_reports_drift(sym):
+    opts = replace(sym.options, feature_update="integrated", max_iterations=200)
+    res = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features, seed=0)
+    assert res.stats.max_feature_drift > 0
+    measured = replace(sym.options, max_iterations=200)
+    res_m = ImageSpaceRRT(sym.system(), measured).plan(sym.q_init, sym.desired_features, seed=0)
+    # measured mode stores what the camera sees
+    assert np.allclose(
+        res_m.tree["tree_features"][-1] / res_m.feature_scale,
+        sym.system().features(res_m.tree["tree_q"][-1]),
+        atol=1e-9,
+    )
+
+
+# -- Table II, seed 0 ---------------------------------------------------------------------------
+@pytest.mark.parametrize(("name", "features"), TABLE_II_ROWS)
+def test_table_ii_rows_plan_with_seed_0(name, features):
+    sc = load_scenario(name, features=features)
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.success, res.outcome.reason
+    tr = res.trajectory
+    _, w = tr.base_velocities_world()
+    assert np.linalg.norm(w, axis=1).sum() * sc.options.dt <= 1e-10
+    err = (tr.features[-1] - sc.desired_features) * res.feature_scale
+    k = sc.spec.size
+    assert np.linalg.norm(err[:k]) < 1.0 and np.linalg.norm(err[k:]) < 1.0
+    for arm in sc.robot.arm_joints:
+        assert np.linalg.norm(tr.joint_velocities[-1][arm]) <= 1e-3
