@@ -160,30 +160,6 @@ def _check_writable(path: Path) -> None:
         raise PlanFileError(f"--out {str(path)!r}: folder {str(parent)!r} is not writable")
 
 
-def plan_summary(result, scenario, plan_file: str | None) -> dict[str, Any]:
-    """The summary of a plan in Table II's terms (the ``--json`` object)."""
-    from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
-
-    tr = result.trajectory
-    _, ang = tr.base_velocities_world()
-    arms = scenario.robot.arm_joints
-    ncam = len(scenario.mounts)
-    return {
-        "status": result.outcome.status,
-        "reason": result.outcome.reason,
-        "iterations": result.stats.iterations,
-        "nodes": result.stats.nodes,
-        "path_nodes": len(tr),
-        "wall_time_s": result.stats.wall_time_s,
-        "total_base_reaction_rad": total_base_reaction(ang, scenario.options.dt),
-        "final_joint_velocity_norm": per_arm_norms(tr.joint_velocities[-1], arms),
-        "final_feature_error_px": per_camera_errors(
-            tr.features[-1], result.desired_features, result.feature_scale, ncam
-        ),
-        "plan_file": plan_file,
-    }
-
-
 def _print_summary(summary: dict, result, scenario, seed: int, nfeat: int) -> None:
     st = result.stats
     n = len(summary["final_joint_velocity_norm"])
@@ -230,6 +206,7 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
     from dataclasses import replace
 
     from reactionless.figures import draw_figures
+    from reactionless.metrics import plan_summary
     from reactionless.planfile import read_plan, write_plan
     from reactionless.planner import ImageSpaceRRT
     from reactionless.scenario import desired_configuration, load_scenario
@@ -270,7 +247,7 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
     path = write_plan(
         out, result, sc.robot, sc.mounts, opts, _jsonable(sc.data), extra_arrays=extra
     )
-    summary = plan_summary(result, sc, str(path))
+    summary = plan_summary(result, sc.robot.arm_joints, len(sc.mounts), opts.dt, str(path))
     if args.figures:
         draw_figures(read_plan(path), args.figures)
     if args.json:

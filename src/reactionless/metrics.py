@@ -4,10 +4,17 @@ planner's summary, ``verify`` and ``reproduce``)."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-__all__ = ["total_base_reaction", "per_arm_norms", "per_camera_errors", "camera_slices"]
+__all__ = [
+    "camera_slices",
+    "per_arm_norms",
+    "per_camera_errors",
+    "plan_summary",
+    "total_base_reaction",
+]
 
 
 def total_base_reaction(base_angular_velocity: np.ndarray, dt: float) -> float:
@@ -33,3 +40,29 @@ def per_camera_errors(
     area divided by ``2 sqrt(a_d)``)."""
     e = (np.asarray(features) - np.asarray(desired)) * scale
     return [float(np.linalg.norm(e[sl])) for sl in camera_slices(e.shape[0], n_cameras)]
+
+
+def plan_summary(
+    result, arms: Sequence[np.ndarray], n_cameras: int, dt: float, plan_file: str | None = None
+) -> dict[str, Any]:
+    """A plan's summary in Table II's terms (the ``reactionless plan --json`` object).
+
+    ``result`` is a :class:`reactionless.planner.PlanResult`; ``arms`` the joint indices of each
+    arm; ``dt`` [s]. Base reaction is node-wise: ``sum |w_base| dt`` over the samples.
+    """
+    tr = result.trajectory
+    _, ang = tr.base_velocities_world()
+    return {
+        "status": result.outcome.status,
+        "reason": result.outcome.reason,
+        "iterations": result.stats.iterations,
+        "nodes": result.stats.nodes,
+        "path_nodes": len(tr),
+        "wall_time_s": result.stats.wall_time_s,
+        "total_base_reaction_rad": total_base_reaction(ang, dt),
+        "final_joint_velocity_norm": per_arm_norms(tr.joint_velocities[-1], arms),
+        "final_feature_error_px": per_camera_errors(
+            tr.features[-1], result.desired_features, result.feature_scale, n_cameras
+        ),
+        "plan_file": plan_file,
+    }
