@@ -247,7 +247,7 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
     path = write_plan(
         out, result, sc.robot, sc.mounts, opts, _jsonable(sc.data), extra_arrays=extra
     )
-    summary = plan_summary(result, sc.robot.arm_joints, len(sc.mounts), opts.dt, str(path))
+    summary = plan_summary(result, sc.robot.arm_joints, len(sc.mounts), plan_file=str(path))
     if args.figures:
         draw_figures(read_plan(path), args.figures)
     if args.json:

@@ -43,14 +43,21 @@ def per_camera_errors(
 
 
 def plan_summary(
-    result, arms: Sequence[np.ndarray], n_cameras: int, dt: float, plan_file: str | None = None
+    result,
+    arms: Sequence[np.ndarray],
+    n_cameras: int,
+    dt: float | None = None,
+    plan_file: str | None = None,
 ) -> dict[str, Any]:
     """A plan's summary in Table II's terms (the ``reactionless plan --json`` object).
 
     ``result`` is a :class:`reactionless.planner.PlanResult`; ``arms`` the joint indices of each
-    arm; ``dt`` [s]. Base reaction is node-wise: ``sum |w_base| dt`` over the samples.
+    arm; ``dt`` [s] the sample interval (default: the trajectory's). Base reaction is node-wise:
+    ``sum |w_base| dt`` over the samples.
     """
     tr = result.trajectory
+    if dt is None:
+        dt = tr.dt
     _, ang = tr.base_velocities_world()
     return {
         "status": result.outcome.status,

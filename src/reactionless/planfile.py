@@ -152,7 +152,7 @@ def write_plan(
             for m in mounts
         ],
         "feature_names": list(result.feature_names),
-        "dt": options.dt,
+        "dt": options.dt / options.substeps,
         "seed": result.seed,
         "planner": options.to_dict(),
         "scenario": scenario or {},

@@ -31,6 +31,10 @@ class PlannerOptions:
         a_bound: upper bound ``a_bound`` on ``delta`` in eq. 3 [scaled px/s per step]; the
             feature acceleration is at most ``beta * a_bound / dt`` [scaled px/s^2].
         dt: time step of one extension [s].
+        substeps: split each extension into this many equal parts, re-evaluating the
+            reactionless map at each part's start (the plan then has ``substeps`` samples per
+            extension). Reduces the base drift the robot *executes* between samples; 1 is the
+            paper.
         mu_min: lower bound of the singularity index (eq. 9) [(kg m^2)^3]; 0 disables it.
         joint_margin: joint angles must stay this far inside the model's limits [rad].
         image_margin: corners must stay this far inside the image border [px].
@@ -57,6 +61,7 @@ class PlannerOptions:
     beta: float = 0.5
     a_bound: float = 20.0
     dt: float = 0.1
+    substeps: int = 1
     mu_min: float = 1e5
     joint_margin: float = 0.0
     image_margin: float = 0.0
@@ -96,6 +101,7 @@ class PlannerOptions:
         need(_num(self.beta) and 0 < self.beta <= 1, "beta", "expected 0 < beta <= 1")
         need(_pos(self.a_bound), "a_bound", "expected a finite number > 0")
         need(_pos(self.dt), "dt", "expected a finite number > 0 [s]")
+        need(_is_int(self.substeps) and self.substeps >= 1, "substeps", "expected an integer >= 1")
         need(
             _num(self.mu_min) and math.isfinite(self.mu_min) and self.mu_min >= 0,
             "mu_min",

@@ -55,6 +55,11 @@ class Trajectory:
         return int(self.time.shape[0])
 
     @property
+    def dt(self) -> float:
+        """Sample interval [s] (the extension step divided by the substeps)."""
+        return float(self.time[1] - self.time[0]) if len(self) > 1 else 0.0
+
+    @property
     def joint_positions(self) -> np.ndarray:
         return self.q[:, 7:]
 

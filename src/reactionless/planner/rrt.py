@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reactionless.errors import NumericalError, ReactionlessError
+from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import select_parent
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
@@ -55,26 +56,11 @@ class ImageSpaceRRT:
     def __init__(self, system: EyeInHandSystem, options: PlannerOptions | None = None):
         self.system = system
         self.options = options or PlannerOptions()
-        robot = system.robot
-        o = self.options
-        self._lower = robot.lower + o.joint_margin
-        self._upper = robot.upper - o.joint_margin
+        self.constraints = Constraints(system, self.options)
 
-    # -- constraints ----------------------------------------------------------------------------
     def check(self, st: SystemState) -> str | None:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
-        theta = st.robot.q[7:]
-        if np.any(theta < self._lower) or np.any(theta > self._upper):
-            return "joint_limit"
-        margin = self.options.image_margin
-        for m, o in zip(self.system.mounts, st.observations, strict=True):
-            if not o.visible or not bool(np.all(m.camera.contains(o.corners_px, margin))):
-                return "field_of_view"
-        if not (np.isfinite(st.law.mu) and np.all(np.isfinite(st.features))):
-            return "numerical"
-        if st.law.mu < self.options.mu_min or not st.law.regular:
-            return "singularity"
-        return None
+        return self.constraints.check(st)
 
     # -- planning -------------------------------------------------------------------------------
     def plan(
@@ -198,27 +184,48 @@ class ImageSpaceRRT:
         assert outcome is not None
         return finish(outcome, best, it)
 
+    def _step(
+        self, q_p: np.ndarray, J_r: np.ndarray, B_r: np.ndarray, sdot: np.ndarray
+    ) -> tuple[list[tuple[np.ndarray, np.ndarray, SystemState]], str]:
+        """Integrate one extension of ``dt`` from ``q_p`` holding the feature rate ``sdot``
+        (raw units). With ``substeps = n`` the step is split in ``n`` equal parts and the
+        reactionless map is re-evaluated at the start of each part (the remedy to the executed
+        base drift). Returns ``([(q_end, v, state_at_q_end), ...], "")`` per substep, or
+        ``([], cause)`` when a constraint or the numerics fail on the way."""
+        o = self.options
+        h = o.dt / o.substeps
+        q = q_p
+        rows = []
+        for k in range(o.substeps):
+            if k > 0:
+                st_k = rows[-1][2]
+                J_r, B_r = st_k.law.J_r, st_k.B_r
+            theta_dot = J_r @ sdot
+            v = np.concatenate([B_r @ sdot, theta_dot])
+            if not np.all(np.isfinite(v)):
+                return [], "numerical"
+            q = self.system.robot.integrate(q, v, h)
+            if not self.constraints.joints_ok(q[7:]):
+                return [], "joint_limit"
+            try:
+                st = self.system.evaluate(q)
+            except NumericalError:
+                return [], "numerical"
+            cause = self.check(st)
+            if cause:
+                return [], cause
+            rows.append((q, v, st))
+        return rows, ""
+
     def _extend(self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray) -> tuple[int, str]:
         """Extend the tree from node ``p`` towards ``z_r``; returns ``(node, "")`` or
         ``(-1, cause)``."""
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, o.gain, o.beta, o.a_bound)
-        sdot = zdot / S
-        theta_dot = tree.J_r[p] @ sdot
-        v = np.concatenate([tree.B_r[p] @ sdot, theta_dot])
-        if not np.all(np.isfinite(v)):
-            return -1, "numerical"
-        q_new = self.system.robot.integrate(tree.q[p], v, o.dt)
-        theta = q_new[7:]
-        if np.any(theta < self._lower) or np.any(theta > self._upper):
-            return -1, "joint_limit"
-        try:
-            st = self.system.evaluate(q_new)
-        except NumericalError:
-            return -1, "numerical"
-        cause = self.check(st)
+        rows, cause = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S)
         if cause:
             return -1, cause
+        q_new, _, st = rows[-1]
         z_meas = S * st.features
         z_int = tree.z[p] + zdot * o.dt
         z_store = z_meas if o.feature_update == "measured" else z_int
@@ -251,25 +258,43 @@ class ImageSpaceRRT:
 
     # -- results --------------------------------------------------------------------------------
     def _trajectory(self, tree: Tree, last: int, S: np.ndarray, settle_steps: int) -> Trajectory:
+        """Backtrack to the root and lay out the samples. With substeps, each edge is replayed
+        (the same operations, so the same configurations bit for bit) to emit every substep."""
         path = tree.path_to(last)
-        N = len(path)
+        n = self.options.substeps
         robot = self.system.robot
-        v = np.zeros((N, robot.nv))
-        for row in range(1, N):
+        qs, vs, zdots, mus = (
+            [tree.q[path[0]].copy()],
+            [np.zeros(robot.nv)],
+            [tree.zdot[path[0]]],
+            [tree.mu[path[0]]],
+        )
+        for row in range(1, len(path)):
             i, p = path[row], tree.parent[path[row]]
             sdot = tree.zdot[i] / S
-            v[row, :6] = tree.B_r[p] @ sdot
-            v[row, 6:] = tree.J_r[p] @ sdot
-        q = tree.q[path].copy()
+            if n == 1:
+                steps = [
+                    (tree.q[i], np.concatenate([tree.B_r[p] @ sdot, tree.J_r[p] @ sdot]), None)
+                ]
+            else:
+                steps, cause = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot)
+                assert not cause and np.array_equal(steps[-1][0], tree.q[i])
+            for k, (q, v, st) in enumerate(steps):
+                qs.append(np.array(q))
+                vs.append(v)
+                zdots.append(tree.zdot[i])
+                mus.append(tree.mu[i] if k == n - 1 else st.mu)
+        q = np.array(qs)
+        N = len(q)
         features = np.array([self.system.features(qi) for qi in q])
         return Trajectory(
-            time=np.arange(N) * self.options.dt,
+            time=np.arange(N) * (self.options.dt / n),
             q=q,
-            v=v,
+            v=np.array(vs),
             features=features,
-            feature_velocities=tree.zdot[path] / S,
-            mu=tree.mu[path].copy(),
-            settle_from=N - settle_steps,
+            feature_velocities=np.array(zdots) / S,
+            mu=np.array(mus),
+            settle_from=N - settle_steps * n,
         )
 
     def _result(

@@ -241,6 +241,13 @@ class FreeFloatingRobot:
             generalized_jacobians=tuple(gjms),
         )
 
+    def base_map(self, q: np.ndarray) -> np.ndarray:
+        """Only ``-H_b^{-1} H_bm`` (6, n) at ``q``: the base twist (base frame) per unit joint rate
+        under zero momentum. Cheaper than :meth:`evaluate` (mass matrix only)."""
+        M = pin.crba(self.model, self._data, q)
+        Hb = np.triu(M[:6, :6]) + np.triu(M[:6, :6], 1).T
+        return -np.linalg.solve(Hb, M[:6, 6:])
+
     # -- independent checks (Pinocchio's own algorithms, for tests and verification) ----------
     def centroidal_momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Total momentum ``[p; L]`` [kg m/s, kg m^2/s] about the centre of mass, world axes
