@@ -111,7 +111,7 @@ def test_failed_plan_is_written_with_its_outcome(tmp_path):
     verdict = verify_plan(plan)
     # physics holds along the partial; only the final-error check fails
     failed = {c.name for c in verdict.checks if not c.passed}
-    assert failed == {"final_error"} or failed <= {"final_error", "final_joint_velocity"}
+    assert failed <= {"final_error", "final_joint_velocity", "executed_final_error"}
     assert "final_error" in failed
 
 

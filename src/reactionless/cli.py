@@ -7,6 +7,8 @@ Every user error becomes one line on stderr and exit code 2; planning failures a
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import math
 import os
@@ -148,16 +150,50 @@ def cmd_scenario_show(args: argparse.Namespace) -> int:
 
 
 # -- plan -----------------------------------------------------------------------------------------
-def _check_writable(path: Path) -> None:
+def _check_writable(path: Path, option: str = "--out") -> None:
+    """Refuse an output file that cannot be written, before any work is done."""
     from reactionless.errors import PlanFileError
 
     parent = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
-        raise PlanFileError(f"--out {str(path)!r} is a directory")
+        raise PlanFileError(
+            f"{option} {str(path)!r} is a folder; give a file name such as "
+            f"{str(path / 'plan.npz')!r}"
+        )
     if not parent.is_dir():
-        raise PlanFileError(f"--out {str(path)!r}: folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise PlanFileError(f"--out {str(path)!r}: folder {str(parent)!r} is not writable")
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise PlanFileError(f"{option} {str(path)!r}: folder {str(parent)!r} {what}")
+    if not _can_create_in(parent):
+        raise PlanFileError(f"{option} {str(path)!r}: folder {str(parent)!r} is not writable")
+
+
+def _check_folder(path: Path, option: str) -> None:
+    """Refuse an output folder that is a file or cannot be created or written."""
+    from reactionless.errors import PlanFileError
+
+    if path.exists() and not path.is_dir():
+        raise PlanFileError(f"{option} {str(path)!r} is a file, expected a folder")
+    base = path
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        raise PlanFileError(f"{option} {str(path)!r}: {str(base)!r} is not a folder")
+    if not _can_create_in(base):
+        raise PlanFileError(f"{option} {str(path)!r}: folder {str(base)!r} is not writable")
+
+
+def _can_create_in(folder: Path) -> bool:
+    """Whether a file can really be created in ``folder`` (a probe: permissions, read-only
+    file systems and quotas all count)."""
+    import tempfile
+
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".reactionless-probe.", dir=folder)
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(tmp)
+    return True
 
 
 def _print_summary(summary: dict, result, scenario, seed: int, nfeat: int) -> None:
@@ -213,6 +249,8 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
 
     out = Path(args.out)
     _check_writable(out)
+    if args.figures:
+        _check_folder(Path(args.figures), "--figures")
     sc = load_scenario(args.scenario, features=args.features)
     opts = sc.options
     over = {}
@@ -223,22 +261,30 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
     if over:
         opts = replace(opts, **over)
     system = sc.system()
-    planner = ImageSpaceRRT(system, opts)
     show = not (args.quiet or args.json) and sys.stderr.isatty()
-    bar, update = _progress_bar(show, opts.max_iterations)
-    with _Stop() as stop:
-        try:
-            result = planner.plan(
-                sc.q_init,
-                sc.desired_features,
-                seed=args.seed,
-                progress=update,
-                should_stop=stop,
-                progress_every=25,
+    if servo:
+        from reactionless.planner import DirectServo
+
+        with _Stop() as stop:
+            result = DirectServo(system, opts, time_limit=args.duration).run(
+                sc.q_init, sc.desired_features, should_stop=stop
             )
-        finally:
-            if bar is not None:
-                bar.close()
+    else:
+        planner = ImageSpaceRRT(system, opts)
+        bar, update = _progress_bar(show, opts.max_iterations)
+        with _Stop() as stop:
+            try:
+                result = planner.plan(
+                    sc.q_init,
+                    sc.desired_features,
+                    seed=args.seed,
+                    progress=update,
+                    should_stop=stop,
+                    progress_every=25,
+                )
+            finally:
+                if bar is not None:
+                    bar.close()
     extra = {}
     if sc.desired_theta is not None:
         qd = desired_configuration(sc.robot, sc.q_init, sc.desired_theta)
@@ -302,6 +348,94 @@ def cmd_figures(args: argparse.Namespace) -> int:
         for p in paths:
             print(p)
     return EXIT_OK
+
+
+def cmd_servo(args: argparse.Namespace) -> int:
+    return cmd_plan(args, servo=True)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from reactionless.reproduce import ROWS, aggregate, make_jobs, run_all
+    from reactionless.reproduce_report import write_outputs
+
+    out = Path(args.out)
+    _check_folder(out, "--out")
+    if args.seeds < 1 or (args.workers is not None and args.workers < 1):
+        from reactionless.errors import OptionsError
+
+        raise OptionsError("--seeds and --workers must be >= 1")
+    workers = args.workers or os.cpu_count() or 1
+    rows_sel = ROWS
+    if args.rows:
+        rows_sel = []
+        for item in args.rows.split(","):
+            name, _, nf = item.partition(":")
+            if (name, int(nf or 6)) not in ROWS:
+                from reactionless.errors import OptionsError
+
+                raise OptionsError(
+                    f"--rows {item!r}: not a Table II row; choose from "
+                    + ", ".join(f"{n}:{f}" for n, f in ROWS)
+                )
+            rows_sel.append((name, int(nf or 6)))
+    jobs = make_jobs(args.seeds, tuple(rows_sel), extras=not args.no_extras)
+    show = not (args.quiet or args.json) and sys.stderr.isatty()
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), unit="run", file=sys.stderr, dynamic_ncols=True, leave=False)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+
+    t0 = time.perf_counter()
+    with _Stop() as stop:
+        try:
+            rows = run_all(jobs, workers, progress, should_stop=stop)
+        finally:
+            if bar is not None:
+                bar.close()
+        interrupted = stop.requested
+    wall = time.perf_counter() - t0
+    agg = aggregate(rows)
+    agg["seeds"] = args.seeds
+    agg["runs"] = len(rows)
+    agg["wall_time_s"] = wall
+    agg["interrupted"] = interrupted
+    command = f"reactionless reproduce --seeds {args.seeds} --out {args.out}"
+    if args.rows:
+        command += f" --rows {args.rows}"
+    if args.no_extras:
+        command += " --no-extras"
+    if args.report:
+        command += f" --report {args.report}"
+    if rows:
+        write_outputs(rows, agg, out, args.seeds, wall, command, args.report)
+    if args.json:
+        print(json.dumps(agg))
+    elif not args.quiet:
+        print((out / "table.md").read_text() if rows else "no run finished")
+        print(
+            f"\nwrote {out}/runs.csv, table.md, results.md, results.json and figures "
+            f"({len(rows)} runs, {wall:.0f} s)"
+        )
+    if interrupted:
+        return EXIT_INTERRUPTED
+    table_rows = agg["rows"]
+    ok = bool(table_rows) and all(r["success_rate"] >= 0.95 for r in table_rows)
+    return EXIT_OK if ok else EXIT_FAILURE
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from reactionless.campaign import cli_main
+
+    with _Stop() as stop:
+        return cli_main(args, should_stop=stop)
 
 
 # -- parser ---------------------------------------------------------------------------------------
@@ -384,8 +518,50 @@ def build_parser() -> argparse.ArgumentParser:
         "--time-limit", type=float, help="wall-time budget [s] (overrides the scenario)"
     )
     pl.add_argument("--json", action="store_true", help="print exactly one JSON object")
-    pl.add_argument("--quiet", action="store_true", help="print nothing on success")
+    pl.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     pl.set_defaults(func=cmd_plan)
+
+    sv = sub.add_parser(
+        "servo",
+        help="direct reactionless visual servoing, no planning (the baseline)",
+        description="Servo with s_dot = -lambda (s - s_d) through the reactionless law until "
+        "convergence, a constraint violation or --duration; same outputs as plan.",
+    )
+    sv.add_argument("--scenario", default="symmetric", help="built-in name or .toml path")
+    sv.add_argument("--features", type=int, choices=[6, 10], default=None, help="6 or 10")
+    sv.add_argument("--seed", type=int, default=0, help="accepted for symmetry with plan (unused)")
+    sv.add_argument("--out", default="servo.npz", help="plan file to write (default servo.npz)")
+    sv.add_argument("--figures", metavar="DIR", help="also draw the figures into DIR")
+    sv.add_argument("--duration", type=float, default=60.0, help="simulated time limit [s] (60)")
+    sv.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    sv.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    sv.set_defaults(func=cmd_servo, max_iterations=None, time_limit=None)
+
+    rp = sub.add_parser(
+        "reproduce",
+        help="Table II over many seeds, the ablations and the baseline (docs/results.md)",
+        description="Run the five Table II rows over N seeds, the direction-criterion and "
+        "singularity ablations, the direct-servo baseline, the feature-update comparison and the "
+        "executed-drift remedy, verifying every run; write runs.csv, table.md, results.md, "
+        "results.json and figures. Exit 0 when every Table II row succeeds in >= 95 % of seeds.",
+    )
+    rp.add_argument("--seeds", type=int, default=20, help="seeds per row (default 20)")
+    rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    rp.add_argument("--out", default="results", help="output folder (default results/)")
+    rp.add_argument(
+        "--report", metavar="MD", help="also write the report there (e.g. docs/results.md)"
+    )
+    rp.add_argument(
+        "--rows", help="only these Table II rows, e.g. symmetric:6,extremely-unsymmetric:6"
+    )
+    rp.add_argument(
+        "--no-extras",
+        action="store_true",
+        help="skip the singularity ablation and the scenarios where direct servoing fails",
+    )
+    rp.add_argument("--json", action="store_true", help="print one JSON object")
+    rp.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    rp.set_defaults(func=cmd_reproduce)
 
     v = sub.add_parser(
         "verify",
@@ -407,29 +583,79 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", default="figures", help="output folder (default figures/)")
     f.add_argument("--quiet", action="store_true", help="do not list the files written")
     f.set_defaults(func=cmd_figures)
+
+    cp = sub.add_parser(
+        "campaign",
+        help="run scenarios x seeds x a grid of planner options, one CSV row per run",
+        description="Run a campaign spec (docs/campaigns.md) on local processes or a Dask "
+        "cluster; rows are appended as runs finish and runs already in --out are skipped "
+        "(resumable). Exit 0 when every run has a row, 1 when some were lost.",
+    )
+    cp.add_argument("spec", help="campaign spec (.toml)")
+    cp.add_argument(
+        "--workers", type=int, help="local worker processes (default: the usable cores)"
+    )
+    cp.add_argument(
+        "--scheduler", metavar="ADDRESS", help="existing Dask scheduler, e.g. tcp://head:8786"
+    )
+    cp.add_argument(
+        "--backend",
+        choices=["processes", "dask"],
+        default="processes",
+        help="without --scheduler: local processes (default) or a Dask LocalCluster on 127.0.0.1",
+    )
+    cp.add_argument("--out", help="results CSV (default: SPEC's name with .csv, here)")
+    cp.add_argument("--max-runs", type=int, help="stop after this many new runs")
+    cp.add_argument("--json", action="store_true", help="print one JSON summary object")
+    cp.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    cp.set_defaults(func=cmd_campaign)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    usage = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(usage):
+            args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: one line instead of usage + error
+        if exc.code in (0, None):
+            raise
+        lines = usage.getvalue().strip().splitlines()
+        at = next((i for i, line in enumerate(lines) if ": error: " in line), None)
+        msg = " ".join(lines[at:]) if at is not None else "reactionless: error: bad arguments"
+        print(msg, file=sys.stderr)
+        return EXIT_INPUT
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_INPUT
     if getattr(args, "max_iterations", None) is not None and args.max_iterations < 1:
-        parser.error("--max-iterations must be >= 1")
+        print(
+            f"reactionless: error: --max-iterations: expected an integer >= 1, "
+            f"got {args.max_iterations}",
+            file=sys.stderr,
+        )
+        return EXIT_INPUT
     if getattr(args, "time_limit", None) is not None and not args.time_limit > 0:
-        parser.error("--time-limit must be > 0")
+        print(
+            f"reactionless: error: --time-limit: expected a number > 0 [s], got {args.time_limit}",
+            file=sys.stderr,
+        )
+        return EXIT_INPUT
     try:
         return int(args.func(args))
     except ReactionlessError as exc:
-        print(f"reactionless: error: {exc}", file=sys.stderr)
+        print(f"reactionless: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("reactionless: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         return EXIT_OK
+    except OSError as exc:  # the environment, not the input: still one line, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"reactionless: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_INPUT
 
 
 if __name__ == "__main__":

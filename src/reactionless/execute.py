@@ -4,9 +4,16 @@ A plan holds each sample's joint rates over its interval (zero-order hold). The 
 commanded: it follows from momentum conservation, ``v_b(t) = -H_b(q(t))^{-1} H_bm(q(t))
 theta_dot``, continuously. The planner makes the base angular velocity zero at the start of each
 interval only, so during the interval the base turns a little. :func:`simulate_execution`
-integrates the free-floating motion at fine substeps (classical RK4 with stage velocities
-composed by ``pin.integrate``; the tests check it converges at fourth order) and reports the
-executed attitude drift and final configuration.
+integrates the free-floating motion and reports the executed attitude drift and final
+configuration.
+
+Integrator: with constant joint rates the joint angles are exactly linear in time, and the
+base-frame twist ``v_b(t) = base_map(theta(t)) theta_dot`` depends on the joint angles only (the
+mass matrix of a free-flyer in base coordinates does not depend on the base pose). The base pose
+``g`` obeys ``g' = g v_b(t)^`` on SE(3), integrated with the fourth-order commutator-free Magnus
+method: ``g <- g exp(h (a A1 + b A2)) exp(h (b A1 + a A2))`` with ``A1, A2`` the twists at the
+two Gauss points of each substep, ``a, b = 1/4 +- sqrt(3)/6``. The tests check fourth-order
+convergence and that the centre of mass stays put.
 """
 
 from __future__ import annotations
@@ -61,7 +68,6 @@ def simulate_execution(
     ``joint_velocities`` (N, n): row ``i >= 1`` is held over ``(t_{i-1}, t_i]`` [rad/s] (row 0,
     the start, is at rest); ``dt`` [s] the sample interval; ``substeps`` RK4 steps per interval.
     """
-    model = robot.model
     N = joint_velocities.shape[0]
     h = dt / substeps
     q = np.array(q0, dtype=float)
@@ -69,19 +75,31 @@ def simulate_execution(
     Q[0] = q
     c0 = robot.center_of_mass(q)
     com = 0.0
+    g = pin.XYZQUATToSE3(q[:7])
+    theta = q[7:].copy()
+    c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
+    a, b = 0.25 + np.sqrt(3) / 6, 0.25 - np.sqrt(3) / 6
+    q_joint = np.zeros_like(q)
+    q_joint[6] = 1.0  # identity base: base_map depends on the joint angles only
 
-    def f(qq: np.ndarray, td: np.ndarray) -> np.ndarray:
-        return np.concatenate([robot.base_map(qq) @ td, td])
+    def twist(th: np.ndarray, td: np.ndarray) -> np.ndarray:
+        q_joint[7:] = th
+        return robot.base_map(q_joint) @ td
 
     for i in range(1, N):
         td = joint_velocities[i]
         if np.any(td != 0.0):
-            for _ in range(substeps):
-                k1 = f(q, td)
-                k2 = f(pin.integrate(model, q, k1 * (h / 2)), td)
-                k3 = f(pin.integrate(model, q, k2 * (h / 2)), td)
-                k4 = f(pin.integrate(model, q, k3 * h), td)
-                q = pin.integrate(model, q, (k1 + 2 * k2 + 2 * k3 + k4) * (h / 6))
+            for k in range(substeps):
+                th0 = theta + (k * h) * td
+                A1 = twist(th0 + (c1 * h) * td, td)
+                A2 = twist(th0 + (c2 * h) * td, td)
+                g = (
+                    g
+                    * pin.exp6(pin.Motion(h * (a * A1 + b * A2)))
+                    * pin.exp6(pin.Motion(h * (b * A1 + a * A2)))
+                )
+            theta = theta + dt * td
+        q = np.concatenate([pin.SE3ToXYZQUAT(g), theta])
         Q[i] = q
         com = max(com, float(np.linalg.norm(robot.center_of_mass(q) - c0)))
     drift = np.array([attitude_angle(Q[0], qi) for qi in Q])

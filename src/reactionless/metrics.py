@@ -13,6 +13,7 @@ __all__ = [
     "per_arm_norms",
     "per_camera_errors",
     "plan_summary",
+    "smoothness",
     "total_base_reaction",
 ]
 
@@ -73,3 +74,25 @@ def plan_summary(
         ),
         "plan_file": plan_file,
     }
+
+
+def smoothness(velocity: np.ndarray, dt: float, deadband: float = 0.0) -> dict[str, float]:
+    """Smoothness of a velocity profile (rows: samples, columns: channels such as joints).
+
+    Returns ``rms_acceleration``: the RMS over samples and channels of the finite-difference
+    acceleration ``(v[i+1] - v[i]) / dt`` [unit/s^2]; and ``reversals_per_channel``: the mean
+    number of sign reversals of a channel's velocity, ignoring samples with ``|v| <= deadband``
+    (so that noise around zero at rest is not counted).
+    """
+    v = np.asarray(velocity, dtype=float)
+    if v.ndim == 1:
+        v = v[:, None]
+    if v.shape[0] < 2:
+        return {"rms_acceleration": 0.0, "reversals_per_channel": 0.0}
+    acc = np.diff(v, axis=0) / dt
+    rms = float(np.sqrt(np.mean(acc * acc)))
+    reversals = 0
+    for ch in v.T:
+        sig = np.sign(ch[np.abs(ch) > deadband])
+        reversals += int(np.count_nonzero(sig[1:] != sig[:-1]))
+    return {"rms_acceleration": rms, "reversals_per_channel": reversals / v.shape[1]}

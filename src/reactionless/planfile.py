@@ -7,9 +7,11 @@ Written atomically (temporary file in the same folder, then rename); read with
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -18,11 +20,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from reactionless.errors import PlanFileError, ReactionlessError
+from reactionless.errors import (
+    PlanFileError,
+    ReactionlessError,
+    native_reason,
+    native_stderr,
+    one_line,
+)
 from reactionless.planner import PlannerOptions, PlanResult
 from reactionless.robot import FreeFloatingRobot
 from reactionless.servo import CameraMount
-from reactionless.vision import PinholeCamera, PlanarTarget
+from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget
 
 __all__ = [
     "FORMAT",
@@ -95,15 +103,34 @@ def plan_arrays(result: PlanResult) -> dict[str, np.ndarray]:
     }
 
 
+def _umask() -> int:
+    """The process umask, read without changing it where the system allows."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_bytes(path: Path, write) -> None:
     """Call ``write(fileobj)`` on a temporary file beside ``path``, then rename it over ``path``."""
     path = Path(path)
+    try:  # keep the mode of a file replaced, else what open() would give (mkstemp gives 0600)
+        mode = os.stat(path).st_mode & 0o7777
+    except OSError:
+        mode = 0o666 & ~_umask()
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
         with os.fdopen(fd, "wb") as f:
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -113,25 +140,15 @@ def atomic_write_bytes(path: Path, write) -> None:
         raise
 
 
-def write_plan(
-    path: str | Path,
+def plan_meta(
     result: PlanResult,
     robot: FreeFloatingRobot,
     mounts: tuple[CameraMount, ...],
     options: PlannerOptions,
     scenario: dict[str, Any] | None = None,
-    include_tree: bool = True,
-    extra_meta: dict[str, Any] | None = None,
-    extra_arrays: dict[str, np.ndarray] | None = None,
-) -> Path:
-    """Write a plan file atomically and return its path."""
-    path = Path(path)
-    arrays = plan_arrays(result)
-    if include_tree:
-        arrays.update(result.tree)
-    if extra_arrays:
-        arrays.update(extra_arrays)
-    meta = {
+) -> dict[str, Any]:
+    """The ``meta`` object of a plan (DESIGN section 6)."""
+    return {
         "format": FORMAT,
         "version": VERSION,
         "urdf": robot.urdf,
@@ -163,6 +180,27 @@ def write_plan(
         "settle_from": result.trajectory.settle_from,
         "arm_joints": [a.tolist() for a in robot.arm_joints],
     }
+
+
+def write_plan(
+    path: str | Path,
+    result: PlanResult,
+    robot: FreeFloatingRobot,
+    mounts: tuple[CameraMount, ...],
+    options: PlannerOptions,
+    scenario: dict[str, Any] | None = None,
+    include_tree: bool = True,
+    extra_meta: dict[str, Any] | None = None,
+    extra_arrays: dict[str, np.ndarray] | None = None,
+) -> Path:
+    """Write a plan file atomically and return its path."""
+    path = Path(path)
+    arrays = plan_arrays(result)
+    if include_tree:
+        arrays.update(result.tree)
+    if extra_arrays:
+        arrays.update(extra_arrays)
+    meta = plan_meta(result, robot, mounts, options, scenario)
     if extra_meta:
         meta.update(extra_meta)
     arrays["meta"] = np.array(json.dumps(meta, allow_nan=True))
@@ -185,6 +223,19 @@ class PlanFile:
     arrays: dict[str, np.ndarray]
     meta: dict[str, Any]
 
+    @classmethod
+    def from_result(
+        cls,
+        result: PlanResult,
+        robot: FreeFloatingRobot,
+        mounts: tuple[CameraMount, ...],
+        options: PlannerOptions,
+        scenario: dict[str, Any] | None = None,
+    ) -> PlanFile:
+        """The plan file a result would be written as, in memory (for checking many runs)."""
+        meta = json.loads(json.dumps(plan_meta(result, robot, mounts, options, scenario)))
+        return cls("<memory>", plan_arrays(result), meta)
+
     def __getitem__(self, key: str) -> np.ndarray:
         return self.arrays[key]
 
@@ -194,10 +245,17 @@ class PlanFile:
 
     def robot(self) -> FreeFloatingRobot:
         """Rebuild the robot from the stored URDF (camera frames from ``meta.cameras``)."""
+        native: list[str] = []
         try:
-            robot = FreeFloatingRobot(self.meta["urdf"], [c["frame"] for c in self.meta["cameras"]])
+            frames = [c["frame"] for c in self.meta["cameras"]]
+            with native_stderr() as native:
+                robot = FreeFloatingRobot(self.meta["urdf"], frames)
         except ReactionlessError as exc:
-            raise PlanFileError(f"{self.path}: stored robot: {exc}") from exc
+            reason = native_reason(native)
+            msg = f"cannot parse URDF: {reason}" if reason else one_line(exc)
+            raise PlanFileError(f"{self.path}: meta.urdf: {msg}") from exc
+        except (KeyError, TypeError, ValueError) as exc:
+            raise PlanFileError(f"{self.path}: meta.urdf: {one_line(exc)}") from exc
         if list(robot.joint_names) != list(self.meta["joint_names"]):
             raise PlanFileError(f"{self.path}: joint_names differ from the stored URDF's joints")
         return robot
@@ -215,7 +273,7 @@ class PlanFile:
                 for c in self.meta["cameras"]
             )
         except (KeyError, TypeError, ValueError, ReactionlessError) as exc:
-            raise PlanFileError(f"{self.path}: meta.cameras: {exc}") from exc
+            raise PlanFileError(f"{self.path}: meta.cameras: {one_line(exc)}") from exc
 
     def configurations(self) -> np.ndarray:
         """(N, nq) Pinocchio configurations."""
@@ -233,44 +291,220 @@ class PlanFile:
         return np.hstack([lin, ang, a["joint_velocities"]])
 
 
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+_NPY_MAGIC = b"\x93NUMPY"
+#: arrays that must hold finite numbers (positions, velocities, time, the goal)
+_FINITE = (
+    "time",
+    "base_position",
+    "base_quaternion",
+    "base_linear_velocity",
+    "base_angular_velocity",
+    "joint_positions",
+    "joint_velocities",
+    "desired_features",
+)
+_STATUSES = ("success", "failure", "interrupted")
+
+
 def read_plan(path: str | Path) -> PlanFile:
     """Read and check a plan file. Raises :class:`PlanFileError` with a one-line message for a
-    missing, truncated, corrupted, pickled, foreign or incomplete file."""
+    missing, truncated, corrupted, pickled, foreign or incomplete file, an unknown format version,
+    or keys of the wrong type or shape."""
     p = str(path)
+    arrays = _read_archive(p)
+    meta = _read_meta(p, arrays)
+    _check_meta(p, meta)
+    _check_arrays(p, arrays, meta)
+    return PlanFile(p, arrays, meta)
+
+
+def _damaged(member: str, exc: BaseException) -> str:
+    where = f"member {member!r}: " if member else ""
+    return f"{where}{type(exc).__name__}: {one_line(exc)}"
+
+
+def _read_archive(p: str) -> dict[str, np.ndarray]:
+    """Every member of the ``.npz`` archive, refusing pickles and anything not a NumPy array."""
+    path = Path(p)
     try:
-        with np.load(p, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
+        if path.is_dir():
+            raise PlanFileError(f"{p}: is a folder, expected a plan file (.npz)")
+        with open(path, "rb") as f:
+            head = f.read(8)
     except FileNotFoundError as exc:
         raise PlanFileError(f"{p}: no such plan file") from exc
-    except (zipfile.BadZipFile, EOFError) as exc:
-        raise PlanFileError(f"{p}: not a plan file (truncated or corrupted archive)") from exc
-    except ValueError as exc:
-        msg = "contains pickled objects, refused" if "pickle" in str(exc) else f"unreadable: {exc}"
-        raise PlanFileError(f"{p}: {msg}") from exc
     except OSError as exc:
-        raise PlanFileError(f"{p}: cannot read: {exc.strerror or exc}") from exc
+        raise PlanFileError(f"{p}: cannot read: {exc.strerror or one_line(exc)}") from exc
+    if not head:
+        raise PlanFileError(f"{p}: empty file, not a plan file (truncated?)")
+    if head.startswith(_NPY_MAGIC):
+        raise PlanFileError(f"{p}: a single NumPy array (.npy), not a plan file (.npz archive)")
+    if not head.startswith(_ZIP_MAGIC):
+        raise PlanFileError(f"{p}: not a plan file (not an .npz archive)")
+    arrays: dict[str, np.ndarray] = {}
+    member = ""
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            for member in z.files:
+                v = z[member]
+                if not isinstance(v, np.ndarray):
+                    raise PlanFileError(f"{p}: member {member!r} is not a NumPy array")
+                arrays[member] = v
+    except PlanFileError:
+        raise
+    except ValueError as exc:
+        if "pickle" in str(exc):
+            raise PlanFileError(f"{p}: contains pickled objects, refused") from exc
+        raise PlanFileError(f"{p}: corrupted plan file ({_damaged(member, exc)})") from exc
+    except zipfile.BadZipFile as exc:
+        if not member:
+            raise PlanFileError(
+                f"{p}: truncated or corrupted plan file (not a complete zip archive)"
+            ) from exc
+        raise PlanFileError(f"{p}: corrupted plan file ({_damaged(member, exc)})") from exc
+    except zlib.error as exc:
+        raise PlanFileError(
+            f"{p}: corrupted plan file (member {member!r}: compressed data damaged)"
+        ) from exc
+    except EOFError as exc:
+        raise PlanFileError(f"{p}: truncated plan file ({_damaged(member, exc)})") from exc
+    except OSError as exc:
+        raise PlanFileError(f"{p}: cannot read: {exc.strerror or one_line(exc)}") from exc
+    except MemoryError as exc:
+        raise PlanFileError(
+            f"{p}: corrupted plan file (member {member!r} claims more memory than there is)"
+        ) from exc
+    except Exception as exc:  # struct.error, NotImplementedError, ...: a damaged archive
+        raise PlanFileError(f"{p}: corrupted plan file ({_damaged(member, exc)})") from exc
+    return arrays
+
+
+def _read_meta(p: str, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
     if "meta" not in arrays:
         raise PlanFileError(f"{p}: missing key 'meta' (not a reactionless plan)")
+    raw = arrays.pop("meta")
+    if raw.shape != () or raw.dtype.kind != "U":
+        raise PlanFileError(f"{p}: meta is not a JSON string")
     try:
-        meta = json.loads(str(arrays.pop("meta")))
-    except (json.JSONDecodeError, TypeError) as exc:
-        raise PlanFileError(f"{p}: meta is not a JSON object") from exc
+        meta = json.loads(str(raw))
+    except (ValueError, RecursionError) as exc:
+        raise PlanFileError(f"{p}: meta is not valid JSON") from exc
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise PlanFileError(f"{p}: not a reactionless plan (meta.format != {FORMAT!r})")
-    if meta.get("version") != VERSION:
+    version = meta.get("version")
+    if not (isinstance(version, int) and not isinstance(version, bool)):
+        raise PlanFileError(f"{p}: meta.version: expected an integer, got {version!r}")
+    if version != VERSION:
+        newer = " (written by a newer reactionless)" if version > VERSION else ""
         raise PlanFileError(
-            f"{p}: unsupported plan format version {meta.get('version')!r} (this reads {VERSION})"
+            f"{p}: unsupported plan format version {version}{newer}; this reads {VERSION}"
         )
+    return meta
+
+
+def _check_meta(p: str, meta: dict[str, Any]) -> None:
+    def bad(key: str, what: str) -> PlanFileError:
+        return PlanFileError(f"{p}: meta.{key}: expected {what}")
+
+    def is_num(v: Any) -> bool:
+        return isinstance(v, int | float) and not isinstance(v, bool)
+
+    def is_int(v: Any) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool)
+
+    def str_list(v: Any) -> bool:
+        return isinstance(v, list) and bool(v) and all(isinstance(x, str) and x for x in v)
+
     for k in META_KEYS:
         if k not in meta:
             raise PlanFileError(f"{p}: missing meta key {k!r}")
+    if not isinstance(meta["urdf"], str) or not meta["urdf"].strip():
+        raise bad("urdf", "the robot's URDF text")
+    if not str_list(meta["joint_names"]) or len(set(meta["joint_names"])) != len(
+        meta["joint_names"]
+    ):
+        raise bad("joint_names", "a non-empty list of distinct joint names")
+    cams = meta["cameras"]
+    if not isinstance(cams, list) or not cams:
+        raise bad("cameras", "a non-empty list of cameras")
+    for i, cam in enumerate(cams):
+        if not isinstance(cam, dict):
+            raise bad(
+                f"cameras[{i}]", "an object {name, frame, fx, fy, cx, cy, width, height, target}"
+            )
+        for k in ("name", "frame"):
+            if not isinstance(cam.get(k), str) or not cam[k]:
+                raise bad(f"cameras[{i}].{k}", "a non-empty string")
+        for k in ("fx", "fy", "cx", "cy", "width", "height"):
+            if not is_num(cam.get(k)):
+                raise bad(f"cameras[{i}].{k}", "a number")
+        t = cam.get("target")
+        if (
+            not isinstance(t, list)
+            or len(t) < 3
+            or not all(isinstance(x, list) and len(x) == 3 and all(map(is_num, x)) for x in t)
+        ):
+            raise bad(f"cameras[{i}].target", "a list of at least 3 corners [x, y, z]")
+    names = meta["feature_names"]
+    if not str_list(names):
+        raise bad("feature_names", "a non-empty list of feature names")
+    per, rem = divmod(len(names), len(cams))
+    corner = None
+    if not rem and per == 5:
+        try:
+            corner = int(names[3].rsplit(".", 2)[-2][1:])
+        except (ValueError, IndexError):
+            corner = -1
+    expected = (
+        [n for c in cams for n in FeatureSpec(corner).names(c["name"])]
+        if not rem and per in (3, 5) and corner != -1
+        else None
+    )
+    if names != expected:
+        raise bad(
+            "feature_names",
+            "'<camera>.xg', '<camera>.yg', '<camera>.a' (and '<camera>.p<i>.x', "
+            f"'<camera>.p<i>.y') for each of the cameras {[c['name'] for c in cams]}",
+        )
+    dt = meta["dt"]
+    if not (is_num(dt) and math.isfinite(dt) and dt > 0):
+        raise bad("dt", f"a finite number > 0 [s], got {dt!r}")
+    if meta["seed"] is not None and not is_int(meta["seed"]):
+        raise bad("seed", "an integer or null")
+    for k in ("planner", "scenario", "stats", "versions"):
+        if not isinstance(meta[k], dict):
+            raise bad(k, "an object")
+    mu_min = meta["planner"].get("mu_min", 0.0)
+    if not is_num(mu_min):
+        raise bad("planner.mu_min", "a number")
+    out = meta["outcome"]
+    if not isinstance(out, dict) or out.get("status") not in _STATUSES:
+        raise bad("outcome", f"an object with status one of {', '.join(_STATUSES)}")
+    if not isinstance(out.get("reason", ""), str):
+        raise bad("outcome.reason", "a string")
+    n = len(meta["joint_names"])
+    arms = meta.get("arm_joints", [])
+    if not isinstance(arms, list) or not all(
+        isinstance(a, list) and a and all(is_int(j) and 0 <= j < n for j in a) for a in arms
+    ):
+        raise bad("arm_joints", f"lists of joint indices in [0, {n})")
+    if "settle_from" in meta and not is_int(meta["settle_from"]):
+        raise bad("settle_from", "an integer")
+
+
+def _check_arrays(p: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
     for k in ARRAY_KEYS:
         if k not in arrays:
             raise PlanFileError(f"{p}: missing array {k!r}")
-    N = arrays["time"].shape[0]
+    t = arrays["time"]
+    if t.ndim != 1 or t.shape[0] < 1:
+        raise PlanFileError(f"{p}: array 'time' has shape {t.shape}, expected (N,) with N >= 1")
+    N = t.shape[0]
     n = len(meta["joint_names"])
     m = len(meta["feature_names"])
-    shapes = {
+    shapes: dict[str, tuple[int, ...]] = {
+        "time": (N,),
         "base_position": (N, 3),
         "base_quaternion": (N, 4),
         "base_linear_velocity": (N, 3),
@@ -281,9 +515,33 @@ def read_plan(path: str | Path) -> PlanFile:
         "feature_velocities": (N, m),
         "desired_features": (m,),
     }
+    if "mu" in arrays:
+        shapes["mu"] = (N,)
+    if "feature_scale" in arrays:
+        shapes["feature_scale"] = (m,)
     for k, shape in shapes.items():
         if arrays[k].shape != shape:
             raise PlanFileError(f"{p}: array {k!r} has shape {arrays[k].shape}, expected {shape}")
         if arrays[k].dtype.kind != "f":
             raise PlanFileError(f"{p}: array {k!r} is not floating point")
-    return PlanFile(p, arrays, meta)
+    if "desired_corners_px" in arrays:
+        dc = arrays["desired_corners_px"]
+        if (
+            dc.dtype.kind != "f"
+            or dc.ndim != 3
+            or dc.shape[0] != len(meta["cameras"])
+            or (dc.shape[2] != 2)
+        ):
+            raise PlanFileError(
+                f"{p}: array 'desired_corners_px' has shape {dc.shape}, expected "
+                f"({len(meta['cameras'])}, k, 2) floating point"
+            )
+    for k in _FINITE:
+        if not np.all(np.isfinite(arrays[k])):
+            raise PlanFileError(f"{p}: array {k!r} has non-finite entries")
+    norms = np.linalg.norm(arrays["base_quaternion"], axis=1)
+    if np.any(np.abs(norms - 1.0) > 1e-6):
+        i = int(np.argmax(np.abs(norms - 1.0)))
+        raise PlanFileError(
+            f"{p}: array 'base_quaternion' row {i} is not a unit quaternion (norm {norms[i]:.6g})"
+        )

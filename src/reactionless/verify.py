@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from reactionless.execute import simulate_execution
 from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
 from reactionless.planfile import PlanFile
 from reactionless.servo import EyeInHandSystem
@@ -31,7 +32,11 @@ THRESHOLDS = {
     "final_error": 1.0,  # [px] per camera
     "final_joint_velocity": 1e-3,  # [rad/s] per arm
     "time_consistency": 1e-12,  # [s]
+    "executed_attitude_drift": 1e-4,  # [rad] when the robot executes the held joint rates
+    "executed_final_error": 1.0,  # [px] per camera, same
 }
+#: Magnus substeps per sample interval of the execution re-simulation (converged: see tests).
+EXECUTION_SUBSTEPS = 2
 
 
 @dataclass(frozen=True)
@@ -67,8 +72,14 @@ class Verdict:
         }
 
 
-def verify_plan(plan: PlanFile, thresholds: dict[str, float] | None = None) -> Verdict:
-    """Re-check every property of a plan file; see :data:`THRESHOLDS`."""
+def verify_plan(
+    plan: PlanFile, thresholds: dict[str, float] | None = None, execution: bool = True
+) -> Verdict:
+    """Re-check every property of a plan file; see :data:`THRESHOLDS`.
+
+    With ``execution``, also re-simulate the motion the robot executes (joint rates held over
+    each interval, the base following momentum conservation continuously) and check its
+    attitude drift and final feature error (:mod:`reactionless.execute`)."""
     th = dict(THRESHOLDS) | (thresholds or {})
     robot = plan.robot()
     mounts = plan.mounts()
@@ -156,4 +167,26 @@ def verify_plan(plan: PlanFile, thresholds: dict[str, float] | None = None) -> V
         checks.append(c("final_error", e, "px", f"camera {mounts[k].name}", strict=True))
     for k, v in enumerate(final_vel):
         checks.append(c("final_joint_velocity", v, "rad/s", f"arm {k + 1}"))
+    if execution:
+        ex = simulate_execution(robot, Q[0], a["joint_velocities"], dt, EXECUTION_SUBSTEPS)
+        checks.append(
+            c(
+                "executed_attitude_drift",
+                ex.max_attitude_drift,
+                "rad",
+                f"max base rotation executing the held rates (Magnus 4, {EXECUTION_SUBSTEPS} "
+                "substeps per interval)",
+            )
+        )
+        ex_err = per_camera_errors(system.features(ex.q[-1]), s_d, scale, len(mounts))
+        for k, e in enumerate(ex_err):
+            checks.append(
+                c(
+                    "executed_final_error",
+                    e,
+                    "px",
+                    f"camera {mounts[k].name}, executed",
+                    strict=True,
+                )
+            )
     return Verdict(plan.path, plan.meta["outcome"]["status"], tuple(checks))

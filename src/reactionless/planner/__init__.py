@@ -6,7 +6,10 @@ or interrupted), the backtracked :class:`Trajectory` (to the best node on failur
 :class:`PlanStats`. It never prints and never touches files.
 """
 
+from reactionless.planner.constraints import CAUSES, Constraints
 from reactionless.planner.criteria import ParentChoice, direction_mask, select_parent
+from reactionless.planner.direct import DirectServo
+from reactionless.planner.extension import integrate_step
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
@@ -15,6 +18,9 @@ from reactionless.planner.sampling import FeatureSampler
 from reactionless.planner.tree import Tree
 
 __all__ = [
+    "CAUSES",
+    "Constraints",
+    "DirectServo",
     "REJECTION_CAUSES",
     "FeatureSampler",
     "ImageSpaceRRT",
@@ -28,6 +34,7 @@ __all__ = [
     "Tree",
     "direction_mask",
     "feature_scale",
+    "integrate_step",
     "local_plan",
     "select_parent",
 ]

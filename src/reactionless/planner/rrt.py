@@ -18,9 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reactionless.errors import NumericalError, ReactionlessError
+from reactionless.errors import ReactionlessError
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import select_parent
+from reactionless.planner.extension import integrate_step
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
@@ -184,38 +185,9 @@ class ImageSpaceRRT:
         assert outcome is not None
         return finish(outcome, best, it)
 
-    def _step(
-        self, q_p: np.ndarray, J_r: np.ndarray, B_r: np.ndarray, sdot: np.ndarray
-    ) -> tuple[list[tuple[np.ndarray, np.ndarray, SystemState]], str]:
-        """Integrate one extension of ``dt`` from ``q_p`` holding the feature rate ``sdot``
-        (raw units). With ``substeps = n`` the step is split in ``n`` equal parts and the
-        reactionless map is re-evaluated at the start of each part (the remedy to the executed
-        base drift). Returns ``([(q_end, v, state_at_q_end), ...], "")`` per substep, or
-        ``([], cause)`` when a constraint or the numerics fail on the way."""
+    def _step(self, q_p, J_r, B_r, sdot):
         o = self.options
-        h = o.dt / o.substeps
-        q = q_p
-        rows = []
-        for k in range(o.substeps):
-            if k > 0:
-                st_k = rows[-1][2]
-                J_r, B_r = st_k.law.J_r, st_k.B_r
-            theta_dot = J_r @ sdot
-            v = np.concatenate([B_r @ sdot, theta_dot])
-            if not np.all(np.isfinite(v)):
-                return [], "numerical"
-            q = self.system.robot.integrate(q, v, h)
-            if not self.constraints.joints_ok(q[7:]):
-                return [], "joint_limit"
-            try:
-                st = self.system.evaluate(q)
-            except NumericalError:
-                return [], "numerical"
-            cause = self.check(st)
-            if cause:
-                return [], cause
-            rows.append((q, v, st))
-        return rows, ""
+        return integrate_step(self.system, self.constraints, q_p, J_r, B_r, sdot, o.dt, o.substeps)
 
     def _extend(self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray) -> tuple[int, str]:
         """Extend the tree from node ``p`` towards ``z_r``; returns ``(node, "")`` or

@@ -1,0 +1,895 @@
+"""Every bad input a user can meet, with the exact one-line answer and the exit code.
+
+This single list drives ``tests/test_robustness_cli.py`` (each case is run through the command
+line and must print exactly ``message`` on one stderr line and exit with ``exit_code``) and
+``tools/make_errors_doc.py`` (which renders ``docs/errors.md`` from it; a test checks the file is
+up to date). Add a case here, run ``python tools/make_errors_doc.py``, and both stay in step.
+
+Each case's ``setup(folder)`` writes its input files into ``folder`` (the working directory of
+the run) and returns the command-line arguments. Scenario cases edit the shipped ``symmetric``
+scenario the way a user would by hand and save it as ``bad.toml``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+SCENARIO = "bad.toml"
+PLAN = "plan.npz"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input.
+
+    Attributes:
+        id: short name (test id).
+        group: section of docs/errors.md.
+        input: what the user did (Markdown).
+        message: the whole stderr output, one line.
+        setup: writes the input files into a folder, returns the command-line arguments.
+        exit_code: expected exit status.
+        needs_plan: ``setup`` takes a valid plan file as second argument (plan-file cases).
+        unless_root: cannot be provoked as root (file permissions); skipped then.
+        varies_after: see :attr:`stable`.
+    """
+
+    id: str
+    group: str
+    input: str
+    message: str
+    setup: Callable[..., list[str]]
+    exit_code: int = 2
+    needs_plan: bool = False
+    unless_root: bool = False
+    varies_after: str = ""
+
+    @property
+    def stable(self) -> str:
+        """The part of ``message`` the test holds exactly: all of it, or (for wording that
+        comes from Python's ``argparse`` and differs between Python versions) up to and
+        including ``varies_after``."""
+        if not self.varies_after:
+            return self.message
+        return self.message[: self.message.index(self.varies_after) + len(self.varies_after)]
+
+
+# -- inputs -------------------------------------------------------------------------------------
+def symmetric_text() -> str:
+    from reactionless.scenario import scenario_text
+
+    return scenario_text("symmetric")[0]
+
+
+def edited(text: str, *edits: tuple[str, str]) -> str:
+    """Apply ``(old, new)`` replacements; ``old`` may be ``re:PATTERN`` (first match only)."""
+    for old, new in edits:
+        if old.startswith("re:"):
+            text, n = re.subn(old[3:], new, text, count=1, flags=re.MULTILINE)
+        else:
+            n = text.count(old)
+            text = text.replace(old, new, 1)
+        assert n, f"edit {old!r} does not apply"
+    return text
+
+
+def plan_args(scenario: str = SCENARIO, *extra: str) -> list[str]:
+    return ["plan", "--scenario", scenario, "--out", PLAN, "--quiet", *extra]
+
+
+def scenario_edit(*edits: tuple[str, str], files: dict[str, str] | None = None):
+    """A setup writing ``bad.toml`` = symmetric with ``edits`` (and other ``files``)."""
+
+    def setup(folder: Path) -> list[str]:
+        (folder / SCENARIO).write_text(edited(symmetric_text(), *edits))
+        for name, text in (files or {}).items():
+            (folder / name).write_text(text)
+        return plan_args()
+
+    return setup
+
+
+def args_only(*args: str, files: dict[str, str | bytes] | None = None, dirs: tuple = ()):
+    def setup(folder: Path) -> list[str]:
+        for d in dirs:
+            (folder / d).mkdir(parents=True, exist_ok=True)
+        for name, content in (files or {}).items():
+            path = folder / name
+            if isinstance(content, bytes):
+                path.write_bytes(content)
+            else:
+                path.write_text(content)
+        return list(args)
+
+    return setup
+
+
+def readonly_folder(folder: Path) -> list[str]:
+    (folder / "ro").mkdir()
+    (folder / "ro").chmod(0o555)
+    return ["plan", "--out", "ro/p.npz", "--quiet"]
+
+
+def urdf(*edits: tuple[str, str]) -> str:
+    from reactionless.robot import builtin_urdf
+
+    return edited(builtin_urdf("table1"), *edits)
+
+
+ROBOT_URDF = ('builtin = "table1"', 'urdf = "robot.urdf"')
+CAM1_TARGET = "re:^target = \\{ center = \\[6.732050807569, 3.982050807569, 0.0\\].*$"
+DESIRED = "re:^joint_positions = \\[0.03, .*$"
+INITIAL = "re:^joint_positions = \\[0.0, 0.523598775598, .*$"
+
+
+def target(corners: str) -> tuple[str, str]:
+    return (CAM1_TARGET, f"target = {{ corners = {corners} }}")
+
+
+# -- plan files ---------------------------------------------------------------------------------
+def make_valid_plan(path: Path) -> Path:
+    """A small valid plan file (symmetric, seed 0, a 30-iteration budget: a partial plan)."""
+    from dataclasses import replace
+
+    from reactionless.planfile import write_plan
+    from reactionless.planner import ImageSpaceRRT
+    from reactionless.scenario import load_scenario
+
+    sc = load_scenario("symmetric")
+    opts = replace(sc.options, max_iterations=30)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    return write_plan(path, res, sc.robot, sc.mounts, opts, sc.data)
+
+
+def _load(plan: Path) -> dict[str, np.ndarray]:
+    with np.load(plan, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+def plan_variant(change: Callable[[dict[str, np.ndarray]], None], compressed: bool = True):
+    """A setup writing ``plan.npz`` = the valid plan with ``change`` applied to its arrays."""
+
+    def setup(folder: Path, plan: Path) -> list[str]:
+        arrays = _load(plan)
+        change(arrays)
+        (np.savez_compressed if compressed else np.savez)(folder / PLAN, **arrays)
+        return ["verify", PLAN]
+
+    return setup
+
+
+def meta_variant(change: Callable[[dict], None]):
+    def arrays_change(arrays: dict[str, np.ndarray]) -> None:
+        meta = json.loads(str(arrays["meta"]))
+        change(meta)
+        arrays["meta"] = np.array(json.dumps(meta))
+
+    return plan_variant(arrays_change)
+
+
+def plan_bytes(change: Callable[[bytes], bytes]):
+    def setup(folder: Path, plan: Path) -> list[str]:
+        (folder / PLAN).write_bytes(change(plan.read_bytes()))
+        return ["verify", PLAN]
+
+    return setup
+
+
+def _corrupt_member(data: bytes) -> bytes:
+    """Flip bytes inside the compressed data of the ``joint_positions`` member."""
+    import io
+
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        info = z.getinfo("joint_positions.npy")
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra) + 40
+    b = bytearray(data)
+    for i in range(start, start + 16):
+        b[i] ^= 0xFF
+    return bytes(b)
+
+
+def _pickled(folder: Path, plan: Path) -> list[str]:
+    arrays = _load(plan)
+    arrays["stats_object"] = np.array([{"evil": 1}], dtype=object)
+    np.savez(folder / PLAN, **arrays, allow_pickle=True)
+    return ["verify", PLAN]
+
+
+def _npy(folder: Path, plan: Path) -> list[str]:
+    np.save(folder / "plan.npy", np.zeros(3))
+    return ["verify", "plan.npy"]
+
+
+def _set(d: dict, key: str, value) -> None:
+    d[key] = value
+
+
+def _delete(d: dict, key: str) -> None:
+    del d[key]
+
+
+# -- the cases ----------------------------------------------------------------------------------
+S, U, O, C, P = "Scenario file", "Robot (URDF)", "Planner options", "Command line", "Plan files"
+E = "reactionless: error: "
+
+CASES: list[Case] = [
+    # scenario file: reading and syntax
+    Case(
+        "scenario-not-found",
+        S,
+        "`--scenario missing.toml` (no such file)",
+        E + "missing.toml: cannot read scenario: No such file or directory",
+        args_only(*plan_args("missing.toml")),
+    ),
+    Case(
+        "scenario-unknown-builtin",
+        S,
+        "`--scenario symetric` (typo of a built-in name)",
+        E + "no scenario 'symetric': not a built-in nor a file; did you mean 'symmetric'?",
+        args_only(*plan_args("symetric")),
+    ),
+    Case(
+        "scenario-folder",
+        S,
+        "`--scenario folder.toml`, a folder",
+        E + "folder.toml: cannot read scenario: is a folder, expected a .toml file",
+        args_only(*plan_args("folder.toml"), dirs=("folder.toml",)),
+    ),
+    Case(
+        "scenario-not-utf8",
+        S,
+        "a scenario file that is not text",
+        E + "bad.toml: cannot read scenario: not UTF-8 text (byte 0); expected a TOML file",
+        args_only(*plan_args(), files={SCENARIO: b"\xff\xfe\x00binary"}),
+    ),
+    Case(
+        "toml-syntax",
+        S,
+        "`fx = 800.0` → `fx = 800,0` (not TOML)",
+        E + "bad.toml: not valid TOML: Expected newline or end of document after a statement "
+        "(at line 17, column 9)",
+        scenario_edit(("fx = 800.0", "fx = 800,0")),
+        varies_after="not valid TOML:",
+    ),
+    # unknown and missing keys
+    Case(
+        "unknown-top-key",
+        S,
+        "`[planner]` → `[planer]` (typo)",
+        E + "bad.toml: planer: unknown key; did you mean 'planner'?",
+        scenario_edit(("[planner]", "[planer]")),
+    ),
+    Case(
+        "unknown-camera-key",
+        S,
+        "`fx = 800.0` → `fxx = 800.0` in the first `[[cameras]]`",
+        E + "bad.toml: cameras[0].fxx: unknown key; did you mean 'fx'?",
+        scenario_edit(("fx = 800.0", "fxx = 800.0")),
+    ),
+    Case(
+        "unknown-key-no-hint",
+        S,
+        "`zoom = 2` added to the first `[[cameras]]` (nothing close)",
+        E + "bad.toml: cameras[0].zoom: unknown key; expected one of name, frame, fx, fy, cx, "
+        "cy, width, height, target",
+        scenario_edit(("fx = 800.0", "zoom = 2\nfx = 800.0")),
+    ),
+    Case(
+        "unknown-target-key",
+        S,
+        "`normal = ...` → `norml = ...` in the first target",
+        E + "bad.toml: cameras[0].target.norml: unknown key; did you mean 'normal'?",
+        scenario_edit(("normal = [-1.0", "norml = [-1.0")),
+    ),
+    Case(
+        "missing-table",
+        S,
+        "the `[initial]` table deleted",
+        E + "bad.toml: initial: missing key; expected a table [initial] with joint_positions",
+        scenario_edit(("re:^\\[initial\\](.*\\n){4}", "")),
+    ),
+    Case(
+        "missing-camera-key",
+        S,
+        '`frame = "arm1_camera"` deleted',
+        E + "bad.toml: cameras[0].frame: missing key; expected a string (the URDF link the "
+        "camera is fixed to)",
+        scenario_edit(('re:^frame = "arm1_camera".*\\n', "")),
+    ),
+    Case(
+        "missing-target-key",
+        S,
+        "first target without `height`",
+        E + "bad.toml: cameras[0].target.height: missing key; expected center, normal, width "
+        "and height (or corners)",
+        scenario_edit((", height = 0.4", "")),
+    ),
+    Case(
+        "robot-both",
+        S,
+        '`urdf = "robot.urdf"` added beside `builtin`',
+        E + "bad.toml: robot: give exactly one of 'builtin' (table1 | physical) or 'urdf' (a path)",
+        scenario_edit(('builtin = "table1"', 'builtin = "table1"\nurdf = "robot.urdf"')),
+    ),
+    Case(
+        "robot-unknown-builtin",
+        S,
+        '`builtin = "table1"` → `builtin = "tabel1"`',
+        E + "bad.toml: robot.builtin: expected one of table1, physical, got 'tabel1'; did you "
+        "mean 'table1'?",
+        scenario_edit(('builtin = "table1"', 'builtin = "tabel1"')),
+    ),
+    Case(
+        "desired-both",
+        S,
+        "`[desired]` with both `joint_positions` and `features`",
+        E + "bad.toml: desired: give exactly one of 'joint_positions' or 'features'",
+        scenario_edit(("[desired]", "[desired]\nfeatures = [1.0]")),
+    ),
+    # wrong type or shape, non-finite numbers
+    Case(
+        "wrong-type-number",
+        S,
+        '`fx = 800.0` → `fx = "800"`',
+        E + "bad.toml: cameras[0].fx: expected a number, got a string '800'",
+        scenario_edit(("fx = 800.0", 'fx = "800"')),
+    ),
+    Case(
+        "wrong-type-table",
+        S,
+        '`target = { ... }` → `target = "plate"`',
+        E + "bad.toml: cameras[0].target: expected a table, got a string 'plate'",
+        scenario_edit((CAM1_TARGET, 'target = "plate"')),
+    ),
+    Case(
+        "wrong-type-list",
+        S,
+        "`base_position = [0.0, 0.0, 0.0]` → `base_position = 0.0`",
+        E + "bad.toml: initial.base_position: expected a list of 3 numbers, got a number (0.0)",
+        scenario_edit(("base_position = [0.0, 0.0, 0.0]", "base_position = 0.0")),
+    ),
+    Case(
+        "wrong-type-boolean",
+        S,
+        "`count = 6` → `count = true`",
+        E + "bad.toml: features.count: expected 6 or 10, got a boolean (true)",
+        scenario_edit(("count = 6", "count = true")),
+    ),
+    Case(
+        "wrong-shape-vector",
+        S,
+        "`center = [x, y, z]` → `center = [x, y]` in the first target",
+        E + "bad.toml: cameras[0].target.center: expected 3 numbers, got 2",
+        scenario_edit((", 3.982050807569, 0.0]", ", 3.982050807569]")),
+    ),
+    Case(
+        "wrong-shape-nested",
+        S,
+        "`initial.joint_positions` with a list inside",
+        E + "bad.toml: initial.joint_positions[1]: expected a number, got a list",
+        scenario_edit(
+            ("re:^joint_positions = \\[0.0, 0.523598775598", "joint_positions = [0.0, [0.5]")
+        ),
+    ),
+    Case(
+        "not-finite",
+        S,
+        "`fx = 800.0` → `fx = nan`",
+        E + "bad.toml: cameras[0].fx: expected a finite number, got nan",
+        scenario_edit(("fx = 800.0", "fx = nan")),
+    ),
+    Case(
+        "not-finite-in-list",
+        S,
+        "`base_position = [0.0, inf, 0.0]`",
+        E + "bad.toml: initial.base_position[1]: expected a finite number, got inf",
+        scenario_edit(("base_position = [0.0, 0.0, 0.0]", "base_position = [0.0, inf, 0.0]")),
+    ),
+    Case(
+        "zero-quaternion",
+        S,
+        "`base_quaternion = [0.0, 0.0, 0.0, 0.0]`",
+        E + "bad.toml: initial.base_quaternion: expected a non-zero quaternion [x, y, z, w], got "
+        "norm 0",
+        scenario_edit(("[0.0, 0.0, 0.0, 1.0] #", "[0.0, 0.0, 0.0, 0.0] #")),
+    ),
+    # intrinsics and image size
+    Case(
+        "focal-zero",
+        S,
+        "`fy = 800.0` → `fy = 0.0`",
+        E + "bad.toml: cameras[0].fy: expected a focal length > 0 [px], got 0.0",
+        scenario_edit(("fy = 800.0", "fy = 0.0")),
+    ),
+    Case(
+        "width-negative",
+        S,
+        "`width = 640` → `width = -640`",
+        E + "bad.toml: cameras[0].width: expected a whole number of pixels > 0, got -640",
+        scenario_edit(("width = 640", "width = -640")),
+    ),
+    Case(
+        "height-fractional",
+        S,
+        "`height = 480` → `height = 480.5`",
+        E + "bad.toml: cameras[0].height: expected a whole number of pixels > 0, got 480.5",
+        scenario_edit(("height = 480", "height = 480.5")),
+    ),
+    # targets
+    Case(
+        "target-collinear",
+        S,
+        "first target with three collinear corners",
+        E + "bad.toml: cameras[0].target: degenerate target: corners collinear",
+        scenario_edit(target("[[6.7, 3.9, 0.0], [6.7, 4.0, 0.0], [6.7, 4.1, 0.0]]")),
+    ),
+    Case(
+        "target-repeated-corner",
+        S,
+        "first target with a corner repeated",
+        E + "bad.toml: cameras[0].target: degenerate target: corners 1 and 2 coincide",
+        scenario_edit(
+            target("[[6.7, 3.9, -0.1], [6.7, 4.1, -0.1], [6.7, 4.1, -0.1], [6.7, 4.0, 0.1]]")
+        ),
+    ),
+    Case(
+        "target-self-intersecting",
+        S,
+        "first target a bow tie (corners out of order)",
+        E + "bad.toml: cameras[0].target: target polygon is self-intersecting: edge 0-1 meets "
+        "edge 2-3",
+        scenario_edit(
+            target("[[6.7, 3.9, -0.1], [6.7, 4.1, 0.1], [6.7, 4.1, -0.1], [6.7, 3.9, 0.1]]")
+        ),
+    ),
+    Case(
+        "target-not-planar",
+        S,
+        "first target with one corner 1 cm off the plane",
+        E + "bad.toml: cameras[0].target: target is not planar: a corner is 0.0025 m off the "
+        "best-fit plane (tolerance 1e-06 x diameter = 2.83e-07 m); use PlanarTarget.rectangle "
+        "or exact coordinates",
+        scenario_edit(
+            target("[[6.7, 3.9, -0.1], [6.7, 4.1, -0.1], [6.71, 4.1, 0.1], [6.7, 3.9, 0.1]]")
+        ),
+    ),
+    Case(
+        "target-too-few-corners",
+        S,
+        "first target with two corners",
+        E + "bad.toml: cameras[0].target.corners: expected a list of at least 3 points "
+        "[x, y, z], got a list of 2",
+        scenario_edit(target("[[6.7, 3.9, 0.0], [6.7, 4.1, 0.0]]")),
+    ),
+    Case(
+        "target-behind-camera",
+        S,
+        "first target moved behind its camera (`center = [-2.0, ...]`)",
+        E + "bad.toml: initial: camera 'cam1' (cameras[0]): target behind the camera at the start",
+        scenario_edit(("center = [6.732050807569, 3.98", "center = [-2.0, 3.98")),
+    ),
+    Case(
+        "target-outside-image",
+        S,
+        "first target moved 1 m up, out of the image at the start",
+        E + "bad.toml: initial: camera 'cam1' (cameras[0]): target corner 0 at (199.5, -80.5) "
+        "px outside the 640 x 480 image at the start",
+        scenario_edit(("3.982050807569, 0.0]", "3.982050807569, 1.0]")),
+    ),
+    # configurations and the desired image
+    Case(
+        "initial-joint-limits",
+        S,
+        "first initial joint angle 0.0 → 4.0 rad",
+        E + "bad.toml: initial.joint_positions[0]: 4 rad outside the joint limits [-3.14159, "
+        "3.14159] of joint 'arm1_joint1' at the start",
+        scenario_edit(
+            (
+                INITIAL,
+                "joint_positions = [4.0, 0.523598775598, 0.0, 0.523598775598, "
+                "0.0, 0.523598775598, 0.0, 0.0, 0.523598775598, 0.0, 0.523598775598, 0.0,"
+                " 0.523598775598, 0.0]",
+            )
+        ),
+    ),
+    Case(
+        "initial-joint-count",
+        S,
+        "`initial.joint_positions` with 13 angles",
+        E + "bad.toml: initial.joint_positions: expected 14 numbers (one per joint of "
+        "the built-in robot 'table1', which has 14), got 13",
+        scenario_edit((", 0.0]   #", "]   #")),
+    ),
+    Case(
+        "singular-start",
+        S,
+        "`mu_min = 1e9` under `[planner]` (the start is below the singularity bound)",
+        E + "bad.toml: initial: singularity index mu = 3.75e+05 below planner.mu_min = 1e+09 "
+        "at the start",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nmu_min = 1e9")),
+    ),
+    Case(
+        "desired-joint-limits",
+        S,
+        "first desired joint angle 0.03 → -3.5 rad",
+        E + "bad.toml: desired.joint_positions[0]: -3.5 rad outside the joint limits [-3.14159, "
+        "3.14159] of joint 'arm1_joint1' at the desired configuration",
+        scenario_edit(("joint_positions = [0.03,", "joint_positions = [-3.5,")),
+    ),
+    Case(
+        "desired-out-of-view",
+        S,
+        "first desired joint angle 0.03 → 0.5 rad (target leaves the image)",
+        E + "bad.toml: desired.joint_positions: camera 'cam1' (cameras[0]): target corner 0 at "
+        "(48.3, -1619.8) px outside the 640 x 480 image at the desired configuration",
+        scenario_edit(("joint_positions = [0.03,", "joint_positions = [0.5,")),
+    ),
+    Case(
+        "desired-features-outside",
+        S,
+        "`[desired] features = [700.0, 151.1, 36943.0, 373.3, 151.1, 36943.0]` (centroid "
+        "outside the image)",
+        E + "bad.toml: desired.features[0:2]: camera 'cam1' (cameras[0]): centroid (700, 151.1) "
+        "px outside the 640 x 480 image",
+        scenario_edit((DESIRED, "features = [700.0, 151.1, 36943.0, 373.3, 151.1, 36943.0]")),
+    ),
+    Case(
+        "desired-features-area",
+        S,
+        "`[desired] features = [...]` with a negative area",
+        E + "bad.toml: desired.features[5]: camera 'cam2' (cameras[1]): expected an area > 0 "
+        "px^2, got -36943",
+        scenario_edit((DESIRED, "features = [265.7, 151.1, 36943.0, 373.3, 151.1, -36943.0]")),
+    ),
+    Case(
+        "desired-features-count",
+        S,
+        "`[desired] features = [...]` with 6 numbers, planned with `--features 10`",
+        E + "bad.toml: desired.features: expected 10 numbers for 10 features (cam1.xg, cam1.yg, "
+        "cam1.a, cam1.p0.x, cam1.p0.y, cam2.xg, cam2.yg, cam2.a, cam2.p0.x, cam2.p0.y), got 6",
+        lambda folder: (
+            scenario_edit((DESIRED, "features = [265.7, 151.1, 36943.0, 373.3, 151.1, 36943.0]"))(
+                folder
+            )
+            + ["--features", "10"]
+        ),
+    ),
+    # features
+    Case(
+        "feature-count",
+        S,
+        "`count = 6` → `count = 8`",
+        E + "bad.toml: features.count: expected 6 or 10, got an integer (8)",
+        scenario_edit(("count = 6", "count = 8")),
+    ),
+    Case(
+        "feature-corner",
+        S,
+        "`corner = 0` → `corner = 4`, planned with `--features 10` (a rectangle has 4 corners)",
+        E + "bad.toml: features.corner: expected an index below 4 (cameras[0].target has 4 "
+        "corners), got 4",
+        lambda folder: scenario_edit(("corner = 0", "corner = 4"))(folder) + ["--features", "10"],
+    ),
+    Case(
+        "feature-count-cli",
+        C,
+        "`plan --features 8`",
+        "reactionless plan: error: argument --features: invalid choice: 8 (choose from 6, 10)",
+        args_only("plan", "--features", "8"),
+        varies_after="argument --features:",
+    ),
+    # robot (URDF)
+    Case(
+        "urdf-missing",
+        U,
+        '`builtin = "table1"` → `urdf = "robot.urdf"`, no such file',
+        E + "bad.toml: robot.urdf: cannot read URDF 'robot.urdf' (relative to the scenario "
+        "file): No such file or directory",
+        scenario_edit(ROBOT_URDF),
+    ),
+    Case(
+        "urdf-unreadable",
+        U,
+        "`robot.urdf` is not XML",
+        E + "bad.toml: robot.urdf: 'robot.urdf': cannot parse URDF: not XML (syntax error: "
+        "line 1, column 0)",
+        scenario_edit(ROBOT_URDF, files={"robot.urdf": "this is not a robot\n"}),
+    ),
+    Case(
+        "urdf-invalid",
+        U,
+        "`robot.urdf` whose first joint has no `<limit>`",
+        E + "bad.toml: robot.urdf: 'robot.urdf': cannot parse URDF: Joint [arm1_joint1] is of "
+        "type REVOLUTE but it does not specify limits",
+        scenario_edit(
+            ROBOT_URDF,
+            files={"robot.urdf": urdf(("re:^ *<limit lower=.*\\n", ""))},
+        ),
+        varies_after="cannot parse URDF:",
+    ),
+    Case(
+        "urdf-no-camera-frame",
+        U,
+        "`robot.urdf` without the link `arm1_camera` (renamed `arm1_tool`)",
+        E + "bad.toml: cameras[0].frame: frame 'arm1_camera' not in the model; did you mean "
+        "'arm2_camera'? links: base, arm1_link1, arm1_link2, arm1_link3, arm1_link4, arm1_link5, "
+        "arm1_link6, arm1_link7, arm1_tool, arm2_link1, arm2_link2, arm2_link3, arm2_link4, "
+        "arm2_link5, arm2_link6, arm2_link7, arm2_camera",
+        scenario_edit(
+            ROBOT_URDF,
+            files={
+                "robot.urdf": urdf(
+                    ('"arm1_camera"', '"arm1_tool"'), ('"arm1_camera"', '"arm1_tool"')
+                )
+            },
+        ),
+    ),
+    Case(
+        "camera-frame-typo",
+        U,
+        '`frame = "arm1_camera"` → `frame = "arm1_camra"` (built-in robot)',
+        E + "bad.toml: cameras[0].frame: frame 'arm1_camra' not in the model; did you mean "
+        "'arm1_camera'? links: base, arm1_link1, arm1_link2, arm1_link3, arm1_link4, "
+        "arm1_link5, arm1_link6, arm1_link7, arm1_camera, arm2_link1, arm2_link2, arm2_link3, "
+        "arm2_link4, arm2_link5, arm2_link6, arm2_link7, arm2_camera",
+        scenario_edit(('frame = "arm1_camera"', 'frame = "arm1_camra"')),
+    ),
+    Case(
+        "urdf-joint-count",
+        U,
+        "`robot.urdf` with `arm2_joint7` fixed (13 joints, the scenario gives 14 angles)",
+        E + "bad.toml: initial.joint_positions: expected 13 numbers (one per joint of "
+        "the URDF 'robot.urdf', which has 13), got 14",
+        scenario_edit(
+            ROBOT_URDF,
+            files={
+                "robot.urdf": urdf(
+                    ('name="arm2_joint7" type="revolute"', 'name="arm2_joint7" type="fixed"')
+                )
+            },
+        ),
+    ),
+    # planner options
+    Case(
+        "option-unknown",
+        O,
+        "`radus = 0.5` under `[planner]`",
+        E + "bad.toml: planner.radus: unknown key; did you mean 'radius'?",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nradus = 0.5")),
+    ),
+    Case(
+        "option-dt-negative",
+        O,
+        "`dt = -0.1` under `[planner]`",
+        E + "bad.toml: planner.dt: expected a finite number > 0 [s], got a number (-0.1)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\ndt = -0.1")),
+    ),
+    Case(
+        "option-alpha-zero",
+        O,
+        "`alpha_deg = 0` under `[planner]` (alpha outside (0, 180] deg)",
+        E + "bad.toml: planner.alpha_deg: expected 0 < alpha <= 180, got an integer (0)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nalpha_deg = 0")),
+    ),
+    Case(
+        "option-alpha-large",
+        O,
+        "`alpha_deg = 200` under `[planner]`",
+        E + "bad.toml: planner.alpha_deg: expected 0 < alpha <= 180, got an integer (200)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nalpha_deg = 200")),
+    ),
+    Case(
+        "option-k-zero",
+        O,
+        "`goal_bias_period = 0` under `[planner]` (k < 1)",
+        E + "bad.toml: planner.goal_bias_period: expected an integer k >= 1, got an integer (0)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\ngoal_bias_period = 0")),
+    ),
+    Case(
+        "option-radius-zero",
+        O,
+        "`radius = 0.0` under `[planner]` (r <= 0)",
+        E + "bad.toml: planner.radius: expected a finite number > 0, got a number (0.0)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nradius = 0.0")),
+    ),
+    Case(
+        "option-wrong-type",
+        O,
+        "`max_iterations = 1.5e4` under `[planner]`",
+        E + "bad.toml: planner.max_iterations: expected an integer >= 1, got a number (15000.0)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nmax_iterations = 1.5e4")),
+    ),
+    Case(
+        "option-nan",
+        O,
+        "`gain = nan` under `[planner]`",
+        E + "bad.toml: planner.gain: expected a finite number, got nan",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\ngain = nan")),
+    ),
+    Case(
+        "cli-max-iterations",
+        C,
+        "`plan --max-iterations 0`",
+        E + "--max-iterations: expected an integer >= 1, got 0",
+        args_only("plan", "--max-iterations", "0"),
+    ),
+    Case(
+        "cli-time-limit",
+        C,
+        "`plan --time-limit -1`",
+        E + "--time-limit: expected a number > 0 [s], got -1.0",
+        args_only("plan", "--time-limit", "-1"),
+    ),
+    Case(
+        "cli-seed",
+        C,
+        "`plan --seed one`",
+        "reactionless plan: error: argument --seed: invalid int value: 'one'",
+        args_only("plan", "--seed", "one"),
+        varies_after="argument --seed:",
+    ),
+    Case(
+        "cli-unknown-command",
+        C,
+        "`reactionless plna`",
+        "reactionless: error: argument COMMAND: invalid choice: 'plna' (choose from 'robot', "
+        "'scenarios', ...)",
+        args_only("plna"),
+        varies_after="argument COMMAND:",
+    ),
+    # outputs
+    Case(
+        "out-no-folder",
+        C,
+        "`plan --out missing/p.npz`",
+        E + "--out 'missing/p.npz': folder 'missing' does not exist",
+        args_only("plan", "--out", "missing/p.npz"),
+    ),
+    Case(
+        "out-is-folder",
+        C,
+        "`plan --out results` where `results` is a folder",
+        E + "--out 'results' is a folder; give a file name such as 'results/plan.npz'",
+        args_only("plan", "--out", "results", dirs=("results",)),
+    ),
+    Case(
+        "out-not-writable",
+        C,
+        "`plan --out ro/p.npz` where `ro` is read-only",
+        E + "--out 'ro/p.npz': folder 'ro' is not writable",
+        readonly_folder,
+        unless_root=True,
+    ),
+    Case(
+        "figures-is-file",
+        C,
+        "`plan --figures notes.txt` where `notes.txt` is a file",
+        E + "--figures 'notes.txt' is a file, expected a folder",
+        args_only("plan", "--figures", "notes.txt", files={"notes.txt": "x"}),
+    ),
+    # plan files
+    Case(
+        "plan-missing",
+        P,
+        "`verify missing.npz`",
+        E + "missing.npz: no such plan file",
+        args_only("verify", "missing.npz"),
+    ),
+    Case(
+        "plan-folder",
+        P,
+        "`verify results`, a folder",
+        E + "results: is a folder, expected a plan file (.npz)",
+        args_only("verify", "results", dirs=("results",)),
+    ),
+    Case(
+        "plan-empty",
+        P,
+        "an empty plan file",
+        E + "plan.npz: empty file, not a plan file (truncated?)",
+        args_only("verify", PLAN, files={PLAN: b""}),
+    ),
+    Case(
+        "plan-not-npz",
+        P,
+        "a text file as plan file",
+        E + "plan.npz: not a plan file (not an .npz archive)",
+        args_only("verify", PLAN, files={PLAN: "time,q\n0,0\n"}),
+    ),
+    Case(
+        "plan-npy",
+        P,
+        "a single NumPy array (`np.save`) as plan file",
+        E + "plan.npy: a single NumPy array (.npy), not a plan file (.npz archive)",
+        _npy,
+        needs_plan=True,
+    ),
+    Case(
+        "plan-truncated",
+        P,
+        "a plan file cut in half",
+        E + "plan.npz: truncated or corrupted plan file (not a complete zip archive)",
+        plan_bytes(lambda b: b[: len(b) // 2]),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-corrupted",
+        P,
+        "16 bytes flipped inside a plan file",
+        E + "plan.npz: corrupted plan file (member 'joint_positions': compressed data damaged)",
+        plan_bytes(_corrupt_member),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-pickled",
+        P,
+        "a plan file with a pickled object array added",
+        E + "plan.npz: contains pickled objects, refused",
+        _pickled,
+        needs_plan=True,
+    ),
+    Case(
+        "plan-foreign",
+        P,
+        "an `.npz` archive without `meta` (not written by reactionless)",
+        E + "plan.npz: missing key 'meta' (not a reactionless plan)",
+        plan_variant(lambda a: _delete(a, "meta")),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-version",
+        P,
+        "`meta.version` = 2",
+        E + "plan.npz: unsupported plan format version 2 (written by a newer reactionless); "
+        "this reads 1",
+        meta_variant(lambda m: _set(m, "version", 2)),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-missing-meta-key",
+        P,
+        "`meta.dt` deleted",
+        E + "plan.npz: missing meta key 'dt'",
+        meta_variant(lambda m: _delete(m, "dt")),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-wrong-meta",
+        P,
+        "`meta.dt` = -0.1",
+        E + "plan.npz: meta.dt: expected a finite number > 0 [s], got -0.1",
+        meta_variant(lambda m: _set(m, "dt", -0.1)),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-missing-array",
+        P,
+        "array `joint_velocities` deleted",
+        E + "plan.npz: missing array 'joint_velocities'",
+        plan_variant(lambda a: _delete(a, "joint_velocities")),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-wrong-shape",
+        P,
+        "array `desired_features` with a value dropped",
+        E + "plan.npz: array 'desired_features' has shape (5,), expected (6,)",
+        plan_variant(lambda a: _set(a, "desired_features", a["desired_features"][:-1])),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-not-finite",
+        P,
+        "a NaN in array `joint_velocities`",
+        E + "plan.npz: array 'joint_velocities' has non-finite entries",
+        plan_variant(lambda a: a["joint_velocities"].__setitem__((1, 0), np.nan)),
+        needs_plan=True,
+    ),
+]

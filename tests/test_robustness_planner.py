@@ -1,0 +1,162 @@
+"""Planner failures are outcomes with a reason, budgets hold within one iteration, and nothing
+non-finite ever enters the tree (the cause is counted instead)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from reactionless.errors import ConfigurationError, NumericalError
+from reactionless.planner import ImageSpaceRRT
+from reactionless.scenario import load_scenario
+
+TREE_KEYS = ("tree_features", "tree_feature_velocities", "tree_q", "tree_mu")
+
+
+@pytest.fixture(scope="module")
+def sc():
+    return load_scenario("symmetric")
+
+
+def never_arrives(sc, **kw):
+    """Options under which the planner explores until a budget (no goal bias, tiny radius)."""
+    return replace(sc.options, radius=1e-9, goal_bias_period=10**6, **kw)
+
+
+def assert_finite_tree(res) -> None:
+    for k in TREE_KEYS:
+        assert np.all(np.isfinite(res.tree[k])), k
+    assert np.all(np.isfinite(res.trajectory.q)) and np.all(np.isfinite(res.trajectory.v))
+
+
+def test_iteration_budget_is_exact(sc):
+    opts = never_arrives(sc, max_iterations=57)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=1)
+    assert res.outcome.status == "failure"
+    assert res.outcome.reason == "iteration budget exhausted (57 iterations)"
+    assert res.stats.iterations == 57
+    assert_finite_tree(res)
+
+
+def test_time_budget_holds_within_one_iteration(sc):
+    opts = never_arrives(sc, max_iterations=10**9, time_limit=0.3)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=2)
+    assert res.outcome.status == "failure" and "time budget exhausted" in res.outcome.reason
+    per_iteration = res.stats.wall_time_s / max(res.stats.iterations, 1)
+    # the loop stops at the first check past the limit: one iteration (plus the result's
+    # backtracking) over it
+    assert res.stats.wall_time_s < 0.3 + 10 * per_iteration + 0.1
+    assert_finite_tree(res)
+
+
+def test_stop_request_is_an_interrupted_outcome_with_the_partial(sc):
+    calls = {"n": 0}
+
+    def stop() -> bool:
+        calls["n"] += 1
+        return calls["n"] > 40
+
+    opts = never_arrives(sc)
+    res = ImageSpaceRRT(sc.system(), opts).plan(
+        sc.q_init, sc.desired_features, seed=3, should_stop=stop
+    )
+    assert res.outcome.status == "interrupted"
+    assert res.outcome.reason == "interrupted after 40 iterations"
+    assert res.stats.iterations == 40 and len(res.trajectory) >= 1
+
+
+def test_invalid_start_is_a_failure_with_a_reason(sc):
+    q = sc.q_init.copy()
+    q[7] = 4.0  # outside [-pi, pi]
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(q, sc.desired_features)
+    assert res.outcome.status == "failure"
+    assert res.outcome.reason.startswith("invalid start: joint limit")
+    q = sc.q_init.copy()
+    q[8] = np.nan
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(q, sc.desired_features)
+    assert res.outcome.status == "failure" and res.outcome.reason.startswith("invalid start")
+
+
+def test_invalid_goal_is_a_failure_with_a_reason(sc):
+    s_d = sc.desired_features.copy()
+    s_d[1] = np.inf
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, s_d)
+    assert res.outcome.status == "failure"
+    assert res.outcome.reason.startswith("invalid goal")
+    assert_finite_tree(res)
+
+
+class Flaky:
+    """A system whose evaluation breaks down numerically every few calls, as a singular model
+    or an overflow would: raising, or returning non-finite features."""
+
+    def __init__(self, system, mode: str, every: int = 7):
+        self._system, self.mode, self.every, self.calls = system, mode, every, 0
+
+    def __getattr__(self, name):
+        return getattr(self._system, name)
+
+    def evaluate(self, q):
+        st = self._system.evaluate(q)
+        self.calls += 1
+        if self.calls > 1 and self.calls % self.every == 0:
+            if self.mode == "raise":
+                raise NumericalError("pseudo-inverse of a matrix with non-finite entries")
+            object.__setattr__(st, "features", np.full_like(st.features, np.nan))
+        return st
+
+
+@pytest.mark.parametrize("mode", ["raise", "nan"])
+def test_numerical_breakdown_is_counted_and_kept_out_of_the_tree(sc, mode):
+    system = Flaky(sc.system(), mode)
+    res = ImageSpaceRRT(system, never_arrives(sc, max_iterations=120)).plan(
+        sc.q_init, sc.desired_features, seed=4
+    )
+    assert res.outcome.status == "failure"
+    assert res.stats.rejections["numerical"] > 0
+    assert_finite_tree(res)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=ConfigurationError,
+    reason="planner/extension.py integrate_step catches only NumericalError: a non-finite "
+    "configuration from the integration escapes as ConfigurationError instead of being "
+    "counted as 'numerical' (reported to the lead)",
+)
+def test_non_finite_integration_is_counted_not_raised(sc):
+    system = sc.system()
+    robot = system.robot
+    calls = {"n": 0}
+    integrate = robot.integrate
+
+    def broken(q, v, dt):
+        calls["n"] += 1
+        out = integrate(q, v, dt)
+        if calls["n"] % 5 == 0:
+            out = out.copy()
+            out[0] = np.nan
+        return out
+
+    robot.integrate = broken
+    try:
+        res = ImageSpaceRRT(system, never_arrives(sc, max_iterations=60)).plan(
+            sc.q_init, sc.desired_features, seed=5
+        )
+    finally:
+        del robot.integrate
+    assert res.stats.rejections["numerical"] > 0
+    assert_finite_tree(res)
+
+
+def test_budget_is_checked_before_work(sc):
+    """A budget already spent ends the run at once (no extension is attempted)."""
+    t0 = time.perf_counter()
+    res = ImageSpaceRRT(sc.system(), never_arrives(sc, time_limit=1e-9)).plan(
+        sc.q_init, sc.desired_features
+    )
+    assert res.outcome.status == "failure" and res.stats.iterations == 0
+    assert time.perf_counter() - t0 < 0.5
