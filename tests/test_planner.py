@@ -255,3 +255,30 @@ def test_table_ii_rows_plan_with_seed_0(name, features):
     assert np.linalg.norm(err[:k]) < 1.0 and np.linalg.norm(err[k:]) < 1.0
     for arm in sc.robot.arm_joints:
         assert np.linalg.norm(tr.joint_velocities[-1][arm]) <= 1e-3
+
+
+def test_parent_selector_matches_the_brute_force_criteria():
+    """The indexed selector (k-d tree past kd_min nodes, scanned tail) returns exactly what the
+    vectorised reference of eqs. 1-2 returns, with and without the cone and exclusions."""
+    from reactionless.planner.criteria import ParentSelector
+
+    rng = np.random.default_rng(51)
+    n = 3000
+    t = Tree(6, 1, 1, capacity=16)
+    z = np.cumsum(rng.normal(size=(n, 6)), axis=0) * 0.2 + rng.normal(size=(n, 6)) * 4
+    parent = np.concatenate([[-1], rng.integers(0, np.arange(1, n))])
+    for i in range(n):
+        t.add(
+            int(parent[i]), z[i], np.zeros(6), np.zeros(1), np.zeros((1, 6)), np.zeros((6, 6)), 1.0
+        )
+    sel = ParentSelector(tail=256, kd_min=512)
+    excl = rng.random(t.capacity) < 0.3
+    for size in (100, 700, 3000):  # brute only, then k-d tree with a tail
+        for _ in range(150):
+            z_r = z[rng.integers(0, size)] + rng.normal(size=6) * rng.choice([0.5, 5, 50])
+            for ca, ex in ((np.cos(np.pi / 3), None), (None, None), (np.cos(np.pi / 4), excl)):
+                ref = select_parent(
+                    z[:size], parent[:size], z_r, ca, None if ex is None else ex[:size]
+                )
+                got = sel.select(t, size, z_r, ca, ex)
+                assert got == ref

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from reactionless.errors import ConfigurationError, NumericalError
+from reactionless.errors import NumericalError
 from reactionless.planner import ImageSpaceRRT
 from reactionless.scenario import load_scenario
 
@@ -120,14 +120,8 @@ def test_numerical_breakdown_is_counted_and_kept_out_of_the_tree(sc, mode):
     assert_finite_tree(res)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ConfigurationError,
-    reason="planner/extension.py integrate_step catches only NumericalError: a non-finite "
-    "configuration from the integration escapes as ConfigurationError instead of being "
-    "counted as 'numerical' (reported to the lead)",
-)
 def test_non_finite_integration_is_counted_not_raised(sc):
+    """A configuration that integrates to NaN is rejected as 'numerical', never raised."""
     system = sc.system()
     robot = system.robot
     calls = {"n": 0}

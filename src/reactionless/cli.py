@@ -262,17 +262,18 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
         opts = replace(opts, **over)
     system = sc.system()
     show = not (args.quiet or args.json) and sys.stderr.isatty()
-    if servo:
-        from reactionless.planner import DirectServo
+    # One signal scope for planning and writing: a Ctrl-C during the write only raises the
+    # flag, so the partial plan is still written.
+    with _Stop() as stop:
+        if servo:
+            from reactionless.planner import DirectServo
 
-        with _Stop() as stop:
             result = DirectServo(system, opts, time_limit=args.duration).run(
                 sc.q_init, sc.desired_features, should_stop=stop
             )
-    else:
-        planner = ImageSpaceRRT(system, opts)
-        bar, update = _progress_bar(show, opts.max_iterations)
-        with _Stop() as stop:
+        else:
+            planner = ImageSpaceRRT(system, opts)
+            bar, update = _progress_bar(show, opts.max_iterations)
             try:
                 result = planner.plan(
                     sc.q_init,
@@ -285,14 +286,14 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
             finally:
                 if bar is not None:
                     bar.close()
-    extra = {}
-    if sc.desired_theta is not None:
-        qd = desired_configuration(sc.robot, sc.q_init, sc.desired_theta)
-        obs = system.observe([sc.robot.frame_placement(qd, m.frame) for m in sc.mounts])
-        extra["desired_corners_px"] = np.array([o.corners_px for o in obs])
-    path = write_plan(
-        out, result, sc.robot, sc.mounts, opts, _jsonable(sc.data), extra_arrays=extra
-    )
+        extra = {}
+        if sc.desired_theta is not None:
+            qd = desired_configuration(sc.robot, sc.q_init, sc.desired_theta)
+            obs = system.observe([sc.robot.frame_placement(qd, m.frame) for m in sc.mounts])
+            extra["desired_corners_px"] = np.array([o.corners_px for o in obs])
+        path = write_plan(
+            out, result, sc.robot, sc.mounts, opts, _jsonable(sc.data), extra_arrays=extra
+        )
     summary = plan_summary(result, sc.robot.arm_joints, len(sc.mounts), plan_file=str(path))
     if args.figures:
         draw_figures(read_plan(path), args.figures)

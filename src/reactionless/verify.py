@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from reactionless.errors import PlanFileError
 from reactionless.execute import simulate_execution
 from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
 from reactionless.planfile import PlanFile
@@ -75,6 +76,15 @@ class Verdict:
 def verify_plan(
     plan: PlanFile, thresholds: dict[str, float] | None = None, execution: bool = True
 ) -> Verdict:
+    """Re-check every property of a plan file (see :func:`_verify`); numeric warnings on absurd
+    but finite files are silenced, the checks report them."""
+    with np.errstate(all="ignore"):
+        return _verify(plan, thresholds, execution)
+
+
+def _verify(
+    plan: PlanFile, thresholds: dict[str, float] | None = None, execution: bool = True
+) -> Verdict:
     """Re-check every property of a plan file; see :data:`THRESHOLDS`.
 
     With ``execution``, also re-simulate the motion the robot executes (joint rates held over
@@ -90,7 +100,7 @@ def verify_plan(
         corner = int(names[3].split(".")[-2][1:])
     system = EyeInHandSystem(robot, mounts, FeatureSpec(corner))
     if list(system.feature_names) != list(names):
-        raise ValueError("feature names in the file do not match its cameras")
+        raise PlanFileError(f"{plan.path}: feature names in the file do not match its cameras")
     Q = plan.configurations()
     V = plan.velocities_local()
     a = plan.arrays

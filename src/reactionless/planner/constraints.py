@@ -23,21 +23,35 @@ class Constraints:
         self.options = options
         self.lower = system.robot.lower + options.joint_margin
         self.upper = system.robot.upper - options.joint_margin
+        # field-of-view bounds per camera [px]: PinholeCamera.contains with the image margin
+        mg = options.image_margin
+        self._fov = [
+            (
+                np.array([-0.5 + mg, -0.5 + mg]),
+                np.array([m.camera.width - 0.5 - mg, m.camera.height - 0.5 - mg]),
+            )
+            for m in system.mounts
+        ]
 
     def joints_ok(self, theta: np.ndarray) -> bool:
         """Joint angles [rad] within the limits shrunk by ``joint_margin``."""
-        return not (np.any(theta < self.lower) or np.any(theta > self.upper))
+        return not ((theta < self.lower) | (theta > self.upper)).any()
 
     def check(self, st: SystemState) -> str | None:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
         if not self.joints_ok(st.robot.q[7:]):
             return "joint_limit"
-        margin = self.options.image_margin
-        for m, o in zip(self.system.mounts, st.observations, strict=True):
-            if not o.visible or not bool(np.all(m.camera.contains(o.corners_px, margin))):
+        for (lo, hi), o in zip(self._fov, st.observations, strict=True):
+            c = o.corners_px
+            if not (
+                o.in_front and o.moments_norm.m00 > 0.0 and (c >= lo).all() and (c <= hi).all()
+            ):
                 return "field_of_view"
-        if not (np.isfinite(st.law.mu) and np.all(np.isfinite(st.features))):
+        law = st.law
+        if not (
+            np.isfinite(st.features).all() and np.isfinite(st.J1).all() and np.isfinite(law.mu)
+        ):
             return "numerical"
-        if st.law.mu < self.options.mu_min or not st.law.regular:
+        if law.mu < self.options.mu_min or not law.regular:
             return "singularity"
         return None

@@ -43,6 +43,8 @@ def integrate_step(
         if not np.all(np.isfinite(v)):
             return [], "numerical"
         q = system.robot.integrate(q, v, h)
+        if not np.all(np.isfinite(q)):
+            return [], "numerical"
         if not constraints.joints_ok(q[7:]):
             return [], "joint_limit"
         try:

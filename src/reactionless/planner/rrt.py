@@ -20,7 +20,7 @@ import numpy as np
 
 from reactionless.errors import ReactionlessError
 from reactionless.planner.constraints import Constraints
-from reactionless.planner.criteria import select_parent
+from reactionless.planner.criteria import ParentSelector
 from reactionless.planner.extension import integrate_step
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
@@ -130,6 +130,7 @@ class ImageSpaceRRT:
         if best_d < o.radius:
             return finish(Outcome("success", "start already within the radius of the goal"), 0, 0)
         cos_alpha = math.cos(o.alpha) if o.direction_criterion else None
+        selector = ParentSelector()
         limit_goal = o.goal_extensions_per_node
         it = 0
         goal_node = -1
@@ -157,8 +158,8 @@ class ImageSpaceRRT:
             else:
                 z_r = S * sampler.sample(rng)
             n = tree.size
-            exclude = tree.goal_ext[:n] >= limit_goal if (goal and limit_goal > 0) else None
-            choice = select_parent(tree.z[:n], tree.parent[:n], z_r, cos_alpha, exclude)
+            exclude = tree.goal_ext >= limit_goal if (goal and limit_goal > 0) else None
+            choice = selector.select(tree, n, z_r, cos_alpha, exclude)
             if choice.root_only:
                 counters["root_only"] += 1
             if choice.index < 0:
@@ -178,10 +179,13 @@ class ImageSpaceRRT:
                 goal_node = node
                 break
         if goal_node >= 0:
-            last = self._settle(tree, goal_node, z_d, S, counters) if o.settle else goal_node
-            return finish(
-                Outcome("success", f"reached the goal radius after {it} iterations"), last, it
-            )
+            last, note = goal_node, ""
+            if o.settle:
+                last, note = self._settle(
+                    tree, goal_node, z_d, S, counters, t0 + o.time_limit, should_stop
+                )
+            reason = f"reached the goal radius after {it} iterations"
+            return finish(Outcome("success", reason + (f"; {note}" if note else "")), last, it)
         assert outcome is not None
         return finish(outcome, best, it)
 
@@ -204,19 +208,33 @@ class ImageSpaceRRT:
         drift = float(np.linalg.norm(z_int - z_meas))
         return tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift), ""
 
-    def _settle(self, tree: Tree, node: int, z_d: np.ndarray, S: np.ndarray, counters: dict) -> int:
-        """Continue the goal-directed law from ``node`` until the robot is at rest (DESIGN §5)."""
+    def _settle(
+        self,
+        tree: Tree,
+        node: int,
+        z_d: np.ndarray,
+        S: np.ndarray,
+        counters: dict,
+        deadline: float = math.inf,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> tuple[int, str]:
+        """Continue the goal-directed law from ``node`` until the robot is at rest (DESIGN §5).
+        Returns the last node and why settling stopped early ("" when at rest)."""
         o = self.options
         arms = self.system.robot.arm_joints
         for _ in range(o.settle_max_steps):
             if self._at_rest(tree, node, z_d, S, arms):
-                break
-            child, _cause = self._extend(tree, node, z_d, S)
-            if child < 0:
-                break  # keep the last valid node; the summary reports the final rates
+                return node, ""
+            if time.perf_counter() >= deadline:
+                return node, "settling cut by the time budget"
+            if should_stop is not None and should_stop():
+                return node, "settling interrupted"
+            child, cause = self._extend(tree, node, z_d, S)
+            if child < 0:  # keep the last valid node; the summary reports the final rates
+                return node, f"settling stopped by the {cause.replace('_', ' ')} constraint"
             node = child
             counters["settle"] += 1
-        return node
+        return node, "" if self._at_rest(tree, node, z_d, S, arms) else "settling step limit"
 
     def _at_rest(self, tree: Tree, node: int, z_d: np.ndarray, S: np.ndarray, arms) -> bool:
         p = int(tree.parent[node])

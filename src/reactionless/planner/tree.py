@@ -32,13 +32,15 @@ class Tree:
             "B_r": (cap, 6, m),  # base twist (base frame) per unit raw feature rate
             "mu": (cap,),  # singularity index at q
             "drift": (cap,),  # |integrated - measured| features at the node [scaled px]
+            "u": (cap, m),  # unit heading (s_i - s_parent) / |.|, zero for the root
+            "uc": (cap,),  # u_i . s_i (for the vectorised cone test of eq. 1)
         }
         for name, shape in shapes.items():
             new = np.zeros(shape)
             if self._cap:
                 new[: self.size] = getattr(self, name)[: self.size]
             setattr(self, name, new)
-        for name, dtype in (("parent", np.int64), ("goal_ext", np.int32)):
+        for name, dtype in (("parent", np.int64), ("goal_ext", np.int32), ("free", np.bool_)):
             new = np.zeros(cap, dtype=dtype)
             if self._cap:
                 new[: self.size] = getattr(self, name)[: self.size]
@@ -73,6 +75,16 @@ class Tree:
         self.drift[i] = drift
         self.parent[i] = parent
         self.goal_ext[i] = 0
+        d_p = z - self.z[parent] if parent >= 0 else None
+        nd = float(np.sqrt(d_p @ d_p)) if d_p is not None else 0.0
+        if nd > 0.0:
+            self.u[i] = d_p / nd
+            self.uc[i] = float(self.u[i] @ self.z[i])
+            self.free[i] = False
+        else:  # the root, or no heading: always a candidate
+            self.u[i] = 0.0
+            self.uc[i] = 0.0
+            self.free[i] = True
         self.size += 1
         return i
 
@@ -86,7 +98,20 @@ class Tree:
 
     def nbytes_per_node(self) -> float:
         """Memory held per node slot [bytes]."""
-        names = ("z", "zdot", "q", "J_r", "B_r", "mu", "drift", "parent", "goal_ext")
+        names = (
+            "z",
+            "zdot",
+            "q",
+            "J_r",
+            "B_r",
+            "mu",
+            "drift",
+            "u",
+            "uc",
+            "parent",
+            "goal_ext",
+            "free",
+        )
         return sum(getattr(self, k).nbytes for k in names) / self._cap
 
     def export(self) -> dict[str, np.ndarray]:

@@ -25,7 +25,15 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from reactionless.errors import ConfigurationError, FrameNotFound, ModelError
+from reactionless.errors import (
+    ConfigurationError,
+    FrameNotFound,
+    ModelError,
+    NumericalError,
+    native_reason,
+    native_stderr,
+    one_line,
+)
 
 __all__ = ["FreeFloatingRobot", "RobotState", "BUILTIN_VARIANTS", "DUAL_ARM_CAMERAS"]
 
@@ -111,9 +119,10 @@ class FreeFloatingRobot:
 
     def __init__(self, urdf_text: str, camera_frames: Sequence[str], name: str | None = None):
         try:
-            model = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
+            with native_stderr() as native:  # the C++ parser prints its errors on fd 2
+                model = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
         except (RuntimeError, ValueError) as exc:
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            first = native_reason(native) or one_line(exc)
             raise ModelError(f"cannot parse URDF: {first}") from exc
         if model.nq != model.nv + 1:
             raise ModelError("only revolute and prismatic joints are supported below the root")
@@ -136,6 +145,9 @@ class FreeFloatingRobot:
         self.lower = _readonly(model.lowerPositionLimit[7:])
         self.upper = _readonly(model.upperPositionLimit[7:])
         self.total_mass = float(pin.computeTotalMass(model))
+        M0 = pin.crba(model, self._data, pin.neutral(model))
+        # Pinocchio 3+ fills the whole matrix; older bindings only the upper triangle
+        self._crba_full = bool(np.array_equal(M0, M0.T) and np.any(np.tril(M0, -1)))
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
@@ -207,45 +219,45 @@ class FreeFloatingRobot:
         """Evaluate one configuration: kinematics, camera Jacobians, mass matrix and the
         momentum maps of DESIGN section 2, each computed exactly once."""
         model, data = self.model, self._data
-        q = np.asarray(q, dtype=float)
-        if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
+        q = np.array(q, dtype=float)  # owned copy
+        if q.shape != (model.nq,) or not np.isfinite(q).all():
             raise ConfigurationError(f"configuration must be {model.nq} finite numbers")
         # crba with the WORLD convention also fills the joint Jacobians used by getFrameJacobian.
         M = pin.crba(model, data, q, pin.Convention.WORLD)
-        M = np.triu(M) + np.triu(M, 1).T  # older bindings fill the upper triangle only
+        if not self._crba_full:
+            M = np.triu(M) + np.triu(M, 1).T  # older bindings fill the upper triangle only
         pin.updateFramePlacements(model, data)
-        n = self.n_joints
         Hb, Hbm = M[:6, :6], M[:6, 6:]
-        base_map = -np.linalg.solve(Hb, Hbm)
-        # Schur complement of the linear block: eliminate the linear momentum rows.
-        A, B = Hb[:3, :3], Hb[:3, 3:]
-        AinvB = np.linalg.solve(A, B)
-        AinvHl = np.linalg.solve(A, Hbm[:3])
-        coupling = Hbm[3:] - B.T @ AinvHl
-        rot_inertia = Hb[3:, 3:] - B.T @ AinvB
+        try:
+            Hb_inv = np.linalg.inv(Hb)
+        except np.linalg.LinAlgError as exc:  # e.g. a massless base in a user URDF
+            raise NumericalError("the base inertia block H_b is singular") from exc
+        base_map = -(Hb_inv @ Hbm)
+        # Eliminating the linear momentum rows leaves the Schur complement S of the linear block,
+        # the inverse of the angular block of H_b^{-1}; the base angular velocity is then
+        # w = -S^{-1} I~_bm theta_dot, so I~_bm = -S base_map[3:].
+        rot_inertia = np.linalg.inv(Hb_inv[3:, 3:])
+        coupling = -(rot_inertia @ base_map[3:])
         poses, jacs, gjms = [], [], []
         for fid in self._camera_ids:
             poses.append(pin.SE3(data.oMf[fid]))  # copy: oMf is a view
             J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL)
-            jacs.append(_readonly(J))
-            gjms.append(_readonly(J[:, 6:] + J[:, :6] @ base_map))
-        assert coupling.shape == (3, n)
+            J.setflags(write=False)
+            jacs.append(J)
+            G = J[:, 6:] + J[:, :6] @ base_map
+            G.setflags(write=False)
+            gjms.append(G)
+        for a in (q, M, base_map, coupling, rot_inertia):
+            a.setflags(write=False)
         return RobotState(
-            q=_readonly(q),
-            mass_matrix=_readonly(M),
-            base_map=_readonly(base_map),
-            coupling_inertia=_readonly(coupling),
-            base_rotational_inertia=_readonly(rot_inertia),
-            camera_poses=tuple(poses),
-            camera_jacobians=tuple(jacs),
-            generalized_jacobians=tuple(gjms),
+            q, M, base_map, coupling, rot_inertia, tuple(poses), tuple(jacs), tuple(gjms)
         )
 
     def base_map(self, q: np.ndarray) -> np.ndarray:
         """Only ``-H_b^{-1} H_bm`` (6, n) at ``q``: the base twist (base frame) per unit joint rate
         under zero momentum. Cheaper than :meth:`evaluate` (mass matrix only)."""
         M = pin.crba(self.model, self._data, q)
-        Hb = np.triu(M[:6, :6]) + np.triu(M[:6, :6], 1).T
+        Hb = M[:6, :6] if self._crba_full else np.triu(M[:6, :6]) + np.triu(M[:6, :6], 1).T
         return -np.linalg.solve(Hb, M[:6, 6:])
 
     # -- independent checks (Pinocchio's own algorithms, for tests and verification) ----------

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dgesdd as _gesdd
 
 from reactionless.errors import NumericalError, OptionsError
 
@@ -49,13 +50,15 @@ def svd_pinv(
     (an orthonormal basis of the row space, so ``I - Vt_r.T @ Vt_r`` projects on the null space).
     Raises :class:`NumericalError` when ``A`` has non-finite entries.
     """
-    if not np.all(np.isfinite(A)):
+    if not np.isfinite(A).all():
         raise NumericalError("pseudo-inverse of a matrix with non-finite entries")
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
-    smax = s[0] if s.size else 0.0
-    keep = (s > policy.rtol * smax) & (s > policy.atol)
-    r = int(np.count_nonzero(keep))
+    U, s, Vt, info = _gesdd(A, compute_uv=1, full_matrices=0)
+    if info != 0:  # divide and conquer failed to converge: fall back to numpy's driver
+        U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    tol = max(policy.rtol * float(s[0]), policy.atol) if s.size else 0.0
+    r = int((s > tol).sum())  # s is sorted descending
+    Vr = Vt[:r]
     sk = s[:r]
     inv = sk / (sk * sk + policy.damping**2) if policy.damping > 0 else 1.0 / sk
-    A_pinv = (Vt[:r].T * inv) @ U[:, :r].T
-    return A_pinv, s, Vt[:r], r
+    A_pinv = (Vr.T * inv) @ U[:, :r].T
+    return A_pinv, s, Vr, r

@@ -97,7 +97,7 @@ class ReactionlessLaw:
         Js = Ibm - (Ibm @ Vr.T) @ Vr  # I~_bm (I - J1^+ J1), with J1^+ J1 = Vr^T Vr
         Js_pinv, sig, _, r2 = svd_pinv(Js, self.pinv)
         J_r = J1_pinv - Js_pinv @ (Ibm @ J1_pinv)
-        if not np.all(np.isfinite(J_r)):
+        if not np.isfinite(J_r).all():
             raise NumericalError("reactionless law produced non-finite joint rates")
         mu = float(np.prod(sig)) if sig.size == Ibm.shape[0] else 0.0
         return ReactionlessMap(J_r, mu, r1, r2)
