@@ -305,8 +305,9 @@ class ImageSpaceRRT:
             max_feature_drift=float(tree.drift[: tree.size].max()),
             min_mu=float(traj.mu.min()),
         )
+        exported = tree.export(release=True)  # the tree's last use
         return PlanResult(
-            outcome, traj, stats, s_d.copy(), self.system.feature_names, S, seed, tree.export()
+            outcome, traj, stats, s_d.copy(), self.system.feature_names, S, seed, exported
         )
 
     def _trivial(self, q_init, s_d, S, outcome, t0, seed) -> PlanResult:

@@ -3,45 +3,83 @@
 Node ``i`` holds the feature state ``(s_i, s_dot_i)`` (scaled feature units) and the
 configuration ``q_i`` that produces it, plus what extending *from* it needs: the reactionless map
 ``J_r`` (joint rates per unit feature rate, eq. 7) and ``B_r`` (base twist per unit feature rate,
-eq. 8), evaluated once when the node is created. Arrays are preallocated and grow by doubling.
+eq. 8), evaluated once when the node is created.
+
+Storage: what parent selection scans (features, headings, parents, flags) lives in contiguous
+arrays that grow by doubling; the heavy per-node payload (configuration, maps, rates) lives in
+fixed blocks of ``BLOCK`` nodes, so growing never copies it and the slack is at most one block.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Tree"]
+__all__ = ["Tree", "BLOCK"]
+
+#: Nodes per payload block.
+BLOCK = 4096
+
+
+class _Blocked:
+    """A growable (N, *shape) float array stored in blocks; indexable by int, slice or array."""
+
+    def __init__(self, shape: tuple[int, ...]):
+        self.shape = shape
+        self.blocks: list[np.ndarray] = []
+
+    def ensure(self, n: int) -> None:
+        while len(self.blocks) * BLOCK < n:
+            self.blocks.append(np.zeros((BLOCK, *self.shape)))
+
+    def __setitem__(self, i: int, value) -> None:
+        self.blocks[i // BLOCK][i % BLOCK] = value
+
+    def __getitem__(self, i):
+        if isinstance(i, int | np.integer):
+            return self.blocks[i // BLOCK][i % BLOCK]
+        if isinstance(i, slice):
+            start, stop, _ = i.indices(len(self.blocks) * BLOCK)
+            i = np.arange(start, stop)
+        i = np.asarray(i, dtype=np.int64)
+        out = np.empty((len(i), *self.shape))
+        for b in np.unique(i // BLOCK):
+            sel = (i // BLOCK) == b
+            out[sel] = self.blocks[b][i[sel] % BLOCK]
+        return out
+
+    @property
+    def nbytes(self) -> int:
+        return sum(b.nbytes for b in self.blocks)
 
 
 class Tree:
-    """Growable struct-of-arrays tree. ``parent[0] == -1`` (the root)."""
+    """Growable tree of paired feature / configuration nodes. ``parent[0] == -1`` (the root)."""
 
     def __init__(self, n_features: int, nq: int, n_joints: int, capacity: int = 1024):
         self.m, self.nq, self.n = n_features, nq, n_joints
         self.size = 0
         self._cap = 0
         self._alloc(max(16, capacity))
+        m, n = n_features, n_joints
+        self.zdot = _Blocked((m,))  # feature rates [scaled px/s]
+        self.q = _Blocked((nq,))  # configuration
+        self.J_r = _Blocked((n, m))  # joint rates [rad/s] per unit raw feature rate
+        self.B_r = _Blocked((6, m))  # base twist (base frame) per unit raw feature rate
+        self.mu = _Blocked(())  # singularity index at q
+        self.drift = _Blocked(())  # |integrated - measured| features at the node [scaled px]
 
     def _alloc(self, cap: int) -> None:
-        m, nq, n = self.m, self.nq, self.n
+        m = self.m
         shapes = {
-            "z": (cap, m),  # features [scaled px]
-            "zdot": (cap, m),  # feature rates [scaled px/s]
-            "q": (cap, nq),  # configuration
-            "J_r": (cap, n, m),  # joint rates [rad/s] per unit raw feature rate
-            "B_r": (cap, 6, m),  # base twist (base frame) per unit raw feature rate
-            "mu": (cap,),  # singularity index at q
-            "drift": (cap,),  # |integrated - measured| features at the node [scaled px]
-            "u": (cap, m),  # unit heading (s_i - s_parent) / |.|, zero for the root
-            "uc": (cap,),  # u_i . s_i (for the vectorised cone test of eq. 1)
+            "z": ((cap, m), float),  # features [scaled px]
+            "u": ((cap, m), float),  # unit heading (s_i - s_parent) / |.|, zero for the root
+            "uc": ((cap,), float),  # u_i . s_i (for the vectorised cone test of eq. 1)
+            "parent": ((cap,), np.int64),
+            "goal_ext": ((cap,), np.int32),  # goal-biased extensions parented so far
+            "free": ((cap,), np.bool_),  # no heading (the root): always a cone candidate
         }
-        for name, shape in shapes.items():
-            new = np.zeros(shape)
-            if self._cap:
-                new[: self.size] = getattr(self, name)[: self.size]
-            setattr(self, name, new)
-        for name, dtype in (("parent", np.int64), ("goal_ext", np.int32), ("free", np.bool_)):
-            new = np.zeros(cap, dtype=dtype)
+        for name, (shape, dtype) in shapes.items():
+            new = np.zeros(shape, dtype=dtype)
             if self._cap:
                 new[: self.size] = getattr(self, name)[: self.size]
             setattr(self, name, new)
@@ -66,6 +104,8 @@ class Tree:
         if self.size == self._cap:
             self._alloc(2 * self._cap)
         i = self.size
+        for arr in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift):
+            arr.ensure(i + 1)
         self.z[i] = z
         self.zdot[i] = zdot
         self.q[i] = q
@@ -97,30 +137,31 @@ class Tree:
         return np.array(out[::-1], dtype=np.int64)
 
     def nbytes_per_node(self) -> float:
-        """Memory held per node slot [bytes]."""
-        names = (
-            "z",
-            "zdot",
-            "q",
-            "J_r",
-            "B_r",
-            "mu",
-            "drift",
-            "u",
-            "uc",
-            "parent",
-            "goal_ext",
-            "free",
+        """Memory held per node [bytes] (allocated storage divided by the nodes held)."""
+        flat = sum(getattr(self, k).nbytes for k in ("z", "u", "uc", "parent", "goal_ext", "free"))
+        blocked = sum(
+            a.nbytes for a in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift)
         )
-        return sum(getattr(self, k).nbytes for k in names) / self._cap
+        return (flat + blocked) / max(1, self.size)
 
-    def export(self) -> dict[str, np.ndarray]:
-        """The tree as plain arrays (for plan files and plots)."""
+    def export(self, release: bool = False) -> dict[str, np.ndarray]:
+        """The tree as plain arrays (for plan files and plots). With ``release`` the tree gives
+        its storage up as it goes (for the last use of a tree: the peak stays near its size)."""
         k = self.size
-        return {
-            "tree_parent": self.parent[:k].copy(),
-            "tree_features": self.z[:k].copy(),
-            "tree_feature_velocities": self.zdot[:k].copy(),
-            "tree_q": self.q[:k].copy(),
-            "tree_mu": self.mu[:k].copy(),
-        }
+        if release:
+            self.J_r.blocks.clear()
+            self.B_r.blocks.clear()
+            self.drift.blocks.clear()
+        out = {"tree_parent": self.parent[:k], "tree_features": self.z[:k]}
+        for key, arr in (
+            ("tree_feature_velocities", self.zdot),
+            ("tree_q", self.q),
+            ("tree_mu", self.mu),
+        ):
+            out[key] = arr[:k]
+            if release:
+                arr.blocks.clear()
+        if not release:
+            out["tree_parent"] = out["tree_parent"].copy()
+            out["tree_features"] = out["tree_features"].copy()
+        return out
