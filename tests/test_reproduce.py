@@ -156,3 +156,45 @@ def test_reproduce_two_seeds_fastest_row(tmp_path, capsys):
     assert len(lines) == 1 + 2 * 4 + 1  # header, 4 experiments x 2 seeds, one direct run
     for f in ("table.md", "results.md", "results.json", "fig5_direction_ablation.png"):
         assert (out / f).exists()
+
+
+def test_reproduce_interrupted_keeps_what_is_done(tmp_path):
+    """SIGINT during a reproduction: completed runs are written, exit 130, quickly."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "res"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "reactionless.cli",
+            "reproduce",
+            "--seeds",
+            "50",
+            "--rows",
+            "symmetric:6",
+            "--no-extras",
+            "--workers",
+            "1",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ | {"PYTHONWARNINGS": "ignore"},
+    )
+    time.sleep(6.0)  # several runs of ~1 s each are done by then
+    proc.send_signal(signal.SIGINT)
+    t0 = time.perf_counter()
+    _, err = proc.communicate(timeout=60)
+    elapsed = time.perf_counter() - t0
+    assert proc.returncode == 130, err
+    rows = (out / "runs.csv").read_text().strip().splitlines()
+    assert len(rows) >= 2  # header and at least one finished run
+    assert elapsed < 5.0  # the run in progress finishes, nothing new starts

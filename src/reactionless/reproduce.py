@@ -108,6 +108,11 @@ def make_jobs(seeds: int, rows: Sequence[tuple[str, int]] = ROWS, extras: bool =
 
 
 def _one_thread() -> None:
+    """Worker initialiser: one BLAS thread, and Ctrl-C left to the parent (a terminal sends it
+    to the whole process group; the parent stops submitting and lets running jobs finish)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(k, "1")
     try:
@@ -194,6 +199,7 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
             "settle_from": tr.settle_from,
             "desired": sc.desired_features.tolist(),
             "image": [[m.camera.width, m.camera.height] for m in sc.mounts],
+            "outcome": f"{res.outcome.status}: {res.outcome.reason}",
         }
     return row
 
@@ -301,6 +307,13 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "feature_rms_acceleration_median": _med([r["feature_rms_acceleration"] for r in g]),
             "feature_reversals_median": _med([r["feature_reversals"] for r in g]),
             "reasons": sorted({r["reason"] for r in group if not r["solved"]}),
+            "failed_checks": sorted(
+                {c for r in group if not r["solved"] for c in r["failed_checks"].split(",") if c}
+            ),
+            "executed_attitude_drift_range_rad": _rng(
+                [r["executed_attitude_drift_rad"] for r in group]
+            ),
+            "reached_goal_rate": sum(r["status"] == "success" for r in group) / len(group),
         }
 
     out: dict[str, Any] = {

@@ -112,6 +112,18 @@ def markdown(agg: dict[str, Any], seeds: int, wall_s: float, command: str, img: 
             f"{_e(o['min_mu_median'])} [{_e(o['min_mu_min'])}] | "
             f"{_e(o['peak_joint_velocity_norm_median'])} [{_e(o['peak_joint_velocity_norm_max'])}] |",
             "",
+            *(
+                [
+                    f"Without the bound {o['reached_goal_rate'] * 100:.0f} % of the plans reach the goal radius, "
+                    f"but {(1 - o['success_rate']) * 100:.0f} % fail verification ({', '.join(o['failed_checks'])}): near the "
+                    f"singularity the joint rates reach {_e(o['peak_joint_velocity_norm_max'])} rad/s and the executed "
+                    f"attitude drift is {_range(o['executed_attitude_drift_range_rad'])} rad. "
+                    "Medians in this table are over all runs when none verified."
+                ]
+                if o["success_rate"] < 1
+                else []
+            ),
+            "",
             f"![Fig. 7]({img}fig7_singularity.png)",
             "",
         ]
@@ -260,7 +272,7 @@ def figures(rows: list[dict[str, Any]], out: Path) -> list[Path]:
                 ax.set_xlim(-0.1 * W, 1.1 * W)
                 ax.set_ylim(1.1 * H, -0.1 * H)
                 ax.set_aspect("equal")
-                ax.set_title(f"{label}, camera {cam + 1}")
+                ax.set_title(f"{label}, camera {cam + 1}\n{p.get('outcome', '')[:60]}", fontsize=9)
                 ax.set_xlabel("u [px]")
                 ax.set_ylabel("v [px]")
         fig.suptitle(
