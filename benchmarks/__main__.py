@@ -27,17 +27,11 @@ import numpy as np
 import pinocchio as pin
 
 from reactionless.planner import ImageSpaceRRT, Progress
+from reactionless.reproduce import ROWS
 from reactionless.scenario import load_scenario
 from reactionless.servo import svd_pinv
 
 ROOT = Path(__file__).resolve().parents[1]
-ROWS = (
-    ("symmetric", 6),
-    ("symmetric", 10),
-    ("moderately-unsymmetric", 6),
-    ("moderately-unsymmetric", 10),
-    ("extremely-unsymmetric", 6),
-)
 #: stage of one iteration -> the functions whose cumulative time it is (file, function name)
 STAGES = {
     "sampling": [("sampling.py", "sample")],

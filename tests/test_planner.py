@@ -16,15 +16,8 @@ from reactionless.planner import (
     local_plan,
     select_parent,
 )
+from reactionless.reproduce import ROWS as TABLE_II_ROWS
 from reactionless.scenario import load_scenario
-
-TABLE_II_ROWS = [
-    ("symmetric", 6),
-    ("symmetric", 10),
-    ("moderately-unsymmetric", 6),
-    ("moderately-unsymmetric", 10),
-    ("extremely-unsymmetric", 6),
-]
 
 
 @pytest.fixture(scope="module")

@@ -13,20 +13,20 @@ import sys
 import tempfile
 from pathlib import Path
 
+from reactionless.reproduce import PAPER
+from reactionless.reproduce import ROWS as TABLE_II
+
 ROOT = Path(__file__).resolve().parents[1]
 ROWS = [
-    ("symmetric", 6, 1515, "1.71E-17", ("9.96E-06", "1.09E-05"), ("0.8815", "0.4791")),
-    ("symmetric", 10, 1572, "1.21E-13", ("1.88E-05", "1.80E-05"), ("0.8739", "0.4904")),
-    ("moderately-unsymmetric", 6, 1549, "5.92E-17", ("1.29E-05", "9.41E-06"), ("0.8473", "0.5391")),
     (
-        "moderately-unsymmetric",
-        10,
-        1576,
-        "6.42E-15",
-        ("2.05E-05", "1.57E-05"),
-        ("0.8534", "0.5241"),
-    ),
-    ("extremely-unsymmetric", 6, 1694, "9.48E-17", ("9.83E-06", "7.22E-06"), ("0.9203", "0.3923")),
+        name,
+        nf,
+        PAPER[(name, nf)][0],
+        f"{PAPER[(name, nf)][1]:.2E}",
+        tuple(f"{v:.2E}" for v in PAPER[(name, nf)][2]),
+        tuple(f"{v:.4f}" for v in PAPER[(name, nf)][3]),
+    )
+    for name, nf in TABLE_II
 ]
 
 

@@ -439,6 +439,28 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         return cli_main(args, should_stop=stop)
 
 
+def _scenario_arguments(p: argparse.ArgumentParser, out_default: str) -> None:
+    """The options ``plan`` and ``servo`` share."""
+    p.add_argument(
+        "--scenario", default="symmetric", help="built-in name or .toml path (default: symmetric)"
+    )
+    p.add_argument(
+        "--features",
+        type=int,
+        choices=[6, 10],
+        default=None,
+        help="6 (centroid and area per camera) or 10 (plus one corner); "
+        "default: the scenario's, else 6",
+    )
+    p.add_argument(
+        "--seed", type=int, default=0, help="random seed (default 0); same seed, same plan"
+    )
+    p.add_argument("--out", default=out_default, help=f"plan file to write (default {out_default})")
+    p.add_argument("--figures", metavar="DIR", help="also draw the paper's figures into DIR")
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+
+
 # -- parser ---------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from reactionless import __version__
@@ -498,28 +520,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Plan a reactionless visual-servoing path with the "
         "image-space RRT, print a Table II-style summary and write the plan file.",
     )
-    pl.add_argument(
-        "--scenario", default="symmetric", help="built-in name or .toml path (default: symmetric)"
-    )
-    pl.add_argument(
-        "--features",
-        type=int,
-        choices=[6, 10],
-        default=None,
-        help="6 (centroid and area per camera) or 10 (plus one corner); "
-        "default: the scenario's, else 6",
-    )
-    pl.add_argument(
-        "--seed", type=int, default=0, help="random seed (default 0); same seed, same plan"
-    )
-    pl.add_argument("--out", default="plan.npz", help="plan file to write (default plan.npz)")
-    pl.add_argument("--figures", metavar="DIR", help="also draw the paper's figures into DIR")
+    _scenario_arguments(pl, "plan.npz")
     pl.add_argument("--max-iterations", type=int, help="iteration budget (overrides the scenario)")
     pl.add_argument(
         "--time-limit", type=float, help="wall-time budget [s] (overrides the scenario)"
     )
-    pl.add_argument("--json", action="store_true", help="print exactly one JSON object")
-    pl.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     pl.set_defaults(func=cmd_plan)
 
     sv = sub.add_parser(
@@ -528,14 +533,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Servo with s_dot = -lambda (s - s_d) through the reactionless law until "
         "convergence, a constraint violation or --duration; same outputs as plan.",
     )
-    sv.add_argument("--scenario", default="symmetric", help="built-in name or .toml path")
-    sv.add_argument("--features", type=int, choices=[6, 10], default=None, help="6 or 10")
-    sv.add_argument("--seed", type=int, default=0, help="accepted for symmetry with plan (unused)")
-    sv.add_argument("--out", default="servo.npz", help="plan file to write (default servo.npz)")
-    sv.add_argument("--figures", metavar="DIR", help="also draw the figures into DIR")
+    _scenario_arguments(sv, "servo.npz")
     sv.add_argument("--duration", type=float, default=60.0, help="simulated time limit [s] (60)")
-    sv.add_argument("--json", action="store_true", help="print exactly one JSON object")
-    sv.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     sv.set_defaults(func=cmd_servo, max_iterations=None, time_limit=None)
 
     rp = sub.add_parser(
