@@ -289,7 +289,7 @@ def cmd_plan(args: argparse.Namespace, servo: bool = False) -> int:
         extra = {}
         if sc.desired_theta is not None:
             qd = desired_configuration(sc.robot, sc.q_init, sc.desired_theta)
-            obs = system.observe([sc.robot.frame_placement(qd, m.frame) for m in sc.mounts])
+            obs = system.observe(sc.robot.camera_poses(qd))
             extra["desired_corners_px"] = np.array([o.corners_px for o in obs])
         path = write_plan(
             out, result, sc.robot, sc.mounts, opts, _jsonable(sc.data), extra_arrays=extra

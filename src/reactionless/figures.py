@@ -120,7 +120,7 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
     written.append(_save(fig, out / "fig3_robot.png"))
 
     # Fig. 4a, 4b: image-plane trajectories
-    obs = [system.observe([robot.frame_placement(qi, m.frame) for m in mounts]) for qi in Q]
+    obs = [system.observe(robot.camera_poses(qi)) for qi in Q]
     desired_px = a.get("desired_corners_px")
     for k, m in enumerate(mounts):
         fig, ax = plt.subplots(figsize=(6.4, 5.2))

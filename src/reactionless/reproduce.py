@@ -184,11 +184,7 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     }
     if job["profiles"]:
         corners = [
-            [
-                o.corners_px.tolist()
-                for o in system.observe([sc.robot.frame_placement(q, m.frame) for m in sc.mounts])
-            ]
-            for q in tr.q
+            [o.corners_px.tolist() for o in system.observe(sc.robot.camera_poses(q))] for q in tr.q
         ]
         row["_profiles"] = {
             "time": tr.time.tolist(),

@@ -468,7 +468,7 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
             q_d = desired_configuration(robot, q_init, desired_theta)
         except ReactionlessError as exc:
             raise c.fail(key, one_line(exc)) from exc
-        obs = system.observe([robot.frame_placement(q_d, m.frame) for m in mounts_t])
+        obs = system.observe(robot.camera_poses(q_d))
         for i, (m, o) in enumerate(zip(mounts_t, obs, strict=True)):
             _view_error(c, key, i, m, o, 0.0, "at the desired configuration")
         s_d = system.features(q_d)

@@ -135,7 +135,7 @@ def _verify(
     worst_lim = float(max(np.max(robot.lower - theta), np.max(theta - robot.upper)))
     fov_bad = 0
     for qi in Q:
-        obs = system.observe([robot.frame_placement(qi, m.frame) for m in mounts])
+        obs = system.observe(robot.camera_poses(qi))
         fov_bad += sum(not o.visible for o in obs)
     final_err = per_camera_errors(feats[-1], s_d, scale, len(mounts))
     final_vel = per_arm_norms(a["joint_velocities"][-1], arms)

@@ -281,6 +281,11 @@ class FreeFloatingRobot:
         pin.framesForwardKinematics(self.model, self._data, q)
         return pin.SE3(self._data.oMf[fid])
 
+    def camera_poses(self, q: np.ndarray) -> tuple[pin.SE3, ...]:
+        """World-from-camera placements of every camera frame (one forward kinematics pass)."""
+        pin.framesForwardKinematics(self.model, self._data, q)
+        return tuple(pin.SE3(self._data.oMf[fid]) for fid in self._camera_ids)
+
     def center_of_mass(self, q: np.ndarray) -> np.ndarray:
         """Centre of mass of the whole system [m], world frame."""
         return pin.centerOfMass(self.model, self._data, q).copy()

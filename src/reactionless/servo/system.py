@@ -134,5 +134,4 @@ class EyeInHandSystem:
 
     def features(self, q: np.ndarray) -> np.ndarray:
         """Feature vector seen at ``q`` (kinematics and projection only)."""
-        poses = [self.robot.frame_placement(q, m.frame) for m in self.mounts]
-        return np.concatenate([o.values for o in self.observe(poses)])
+        return np.concatenate([o.values for o in self.observe(self.robot.camera_poses(q))])
