@@ -178,27 +178,31 @@ def stage_breakdown() -> dict:
     }
 
 
-def tree_scaling(sizes: tuple[int, ...], window: int) -> dict:
-    """Per-iteration time around given tree sizes: the goal is made unreachable (tiny radius,
-    no goal bias) so the tree just grows."""
+def growing_planner(iterations: int) -> tuple:
+    """The symmetric scenario with the goal made unreachable (tiny radius, no goal bias), so
+    every iteration just grows the tree."""
     sc = load_scenario("symmetric")
-    top = max(sizes) + window + 10
     opts = replace(
         sc.options,
         radius=1e-12,
         goal_bias_period=10**9,
-        max_iterations=top,
+        max_iterations=iterations,
         time_limit=1e9,
         settle=False,
     )
+    return sc, ImageSpaceRRT(sc.system(), opts)
+
+
+def tree_scaling(sizes: tuple[int, ...], window: int) -> dict:
+    """Per-iteration time around given tree sizes: the goal is made unreachable (tiny radius,
+    no goal bias) so the tree just grows."""
+    sc, planner = growing_planner(max(sizes) + window + 10)
     marks: list[tuple[int, int, float]] = []
 
     def progress(p: Progress) -> None:
         marks.append((p.iterations, p.nodes, time.perf_counter()))
 
-    res = ImageSpaceRRT(sc.system(), opts).plan(
-        sc.q_init, sc.desired_features, seed=0, progress=progress, progress_every=50
-    )
+    res = planner.plan(sc.q_init, sc.desired_features, seed=0, progress=progress, progress_every=50)
     out = {}
     for n in sizes:
         a = next(i for i, m in enumerate(marks) if m[1] >= n)
@@ -208,16 +212,7 @@ def tree_scaling(sizes: tuple[int, ...], window: int) -> dict:
 
 
 def memory_per_node(nodes: int) -> dict:
-    sc = load_scenario("symmetric")
-    opts = replace(
-        sc.options,
-        radius=1e-12,
-        goal_bias_period=10**9,
-        max_iterations=nodes,
-        time_limit=1e9,
-        settle=False,
-    )
-    planner = ImageSpaceRRT(sc.system(), opts)
+    sc, planner = growing_planner(nodes)
     tracemalloc.start()
     base = tracemalloc.get_traced_memory()[0]
     res = planner.plan(sc.q_init, sc.desired_features, seed=0)

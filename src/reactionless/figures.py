@@ -37,6 +37,25 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _per_camera(t, values, names, ncam, ylabel, title, path, zero_line=False) -> Path:
+    """One panel per camera of per-feature time series (``values`` (N, m), camera blocks)."""
+    per = len(names) // ncam
+    fig, axes = plt.subplots(1, ncam, figsize=(5 * ncam, 3.8), squeeze=False)
+    for k in range(ncam):
+        ax = axes[0, k]
+        for j in range(per):
+            ax.plot(t, values[:, k * per + j], label=names[k * per + j])
+        if zero_line:
+            ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"camera {k + 1}")
+        ax.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def robot_polylines(robot, q: np.ndarray) -> list[np.ndarray]:
     """World points [m] of each arm's chain, base origin to camera frame (one array per arm)."""
     model, data = robot.model, robot.model.createData()
@@ -154,19 +173,18 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
 
     # Fig. 4c: feature error
     err = (a["features"] - s_d) * S
-    fig, axes = plt.subplots(1, ncam, figsize=(5 * ncam, 3.8), squeeze=False)
-    for k in range(ncam):
-        ax = axes[0, k]
-        for j in range(per):
-            ax.plot(t, err[:, k * per + j], label=names[k * per + j])
-        ax.axhline(0, color="k", lw=0.5)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("feature error [px] (area scaled)")
-        ax.set_title(f"camera {k + 1}")
-        ax.legend(fontsize=7)
-    fig.suptitle("Convergence of the feature error (Fig. 4c)")
-    fig.tight_layout()
-    written.append(_save(fig, out / "fig4c_feature_error.png"))
+    written.append(
+        _per_camera(
+            t,
+            err,
+            names,
+            ncam,
+            "feature error [px] (area scaled)",
+            "Convergence of the feature error (Fig. 4c)",
+            out / "fig4c_feature_error.png",
+            zero_line=True,
+        )
+    )
 
     # Fig. 4d: base angular velocity
     fig, ax = plt.subplots(figsize=(6, 3.8))
@@ -216,19 +234,17 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
         written.append(_save(fig, out / fname))
 
     # Fig. 5c: feature velocities of camera 1 (and the others)
-    fig, axes = plt.subplots(1, ncam, figsize=(5 * ncam, 3.8), squeeze=False)
-    fv = a["feature_velocities"] * S
-    for k in range(ncam):
-        ax = axes[0, k]
-        for j in range(per):
-            ax.plot(t, fv[:, k * per + j], label=names[k * per + j])
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("feature velocity [px/s] (area scaled)")
-        ax.set_title(f"camera {k + 1}")
-        ax.legend(fontsize=7)
-    fig.suptitle("Feature velocities (Fig. 5c)")
-    fig.tight_layout()
-    written.append(_save(fig, out / "fig5c_feature_velocities.png"))
+    written.append(
+        _per_camera(
+            t,
+            a["feature_velocities"] * S,
+            names,
+            ncam,
+            "feature velocity [px/s] (area scaled)",
+            "Feature velocities (Fig. 5c)",
+            out / "fig5c_feature_velocities.png",
+        )
+    )
 
     # Fig. 7b: singularity index
     fig, ax = plt.subplots(figsize=(6, 3.8))

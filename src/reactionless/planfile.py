@@ -294,16 +294,7 @@ class PlanFile:
 _ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
 _NPY_MAGIC = b"\x93NUMPY"
 #: arrays that must hold finite numbers (positions, velocities, time, the goal)
-_FINITE = (
-    "time",
-    "base_position",
-    "base_quaternion",
-    "base_linear_velocity",
-    "base_angular_velocity",
-    "joint_positions",
-    "joint_velocities",
-    "desired_features",
-)
+_FINITE = tuple(k for k in ARRAY_KEYS if k not in ("features", "feature_velocities"))
 _STATUSES = ("success", "failure", "interrupted")
 
 
