@@ -197,4 +197,4 @@ def test_reproduce_interrupted_keeps_what_is_done(tmp_path):
     assert proc.returncode == 130, err
     rows = (out / "runs.csv").read_text().strip().splitlines()
     assert len(rows) >= 2  # header and at least one finished run
-    assert elapsed < 5.0  # the run in progress finishes, nothing new starts
+    assert elapsed < 2.0  # workers terminated at once; finished rows written, no figures

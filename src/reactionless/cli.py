@@ -416,7 +416,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.report:
         command += f" --report {args.report}"
     if rows:
-        write_outputs(rows, agg, out, args.seeds, wall, command, args.report)
+        # interrupted: the tables now, no figures (exit within a second)
+        write_outputs(rows, agg, out, args.seeds, wall, command, args.report, draw=not interrupted)
     if args.json:
         print(json.dumps(agg))
     elif not args.quiet:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -113,6 +114,7 @@ def _one_thread() -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler: terminate() kills
     for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(k, "1")
     try:
@@ -206,37 +208,31 @@ def run_all(
     progress: Callable[[int, int], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> list[dict[str, Any]]:
-    """Run jobs on ``workers`` processes (1: in this process); returns the rows done, in job
-    order. Stops submitting when ``should_stop()`` turns true."""
-    rows: dict[int, dict] = {}
-    if workers <= 1:
-        for i, j in enumerate(jobs):
-            if should_stop is not None and should_stop():
-                break
-            rows[i] = run_job(j.as_dict())
-            if progress:
-                progress(len(rows), len(jobs))
-        return [rows[i] for i in sorted(rows)]
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    """Run jobs on ``workers`` processes; returns the rows done, in job order. When
+    ``should_stop()`` turns true the workers are terminated at once (runs in progress are
+    dropped, finished ones kept)."""
+    import multiprocessing as mp
 
-    pending = list(enumerate(jobs))[::-1]
-    with ProcessPoolExecutor(max_workers=workers, initializer=_one_thread) as ex:
-        running = {}
-        while pending or running:
-            while pending and len(running) < 2 * workers and not (should_stop and should_stop()):
-                i, j = pending.pop()
-                running[ex.submit(run_job, j.as_dict())] = i
-            if not running:
+    rows: dict[int, dict] = {}
+    pool = mp.get_context().Pool(max(1, workers), initializer=_one_thread)
+    try:
+        pending = {i: pool.apply_async(run_job, (j.as_dict(),)) for i, j in enumerate(jobs)}
+        while pending:
+            if should_stop is not None and should_stop():
+                pool.terminate()
                 break
-            done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
-            for f in done:
-                rows[running.pop(f)] = f.result()
+            done = [i for i, r in pending.items() if r.ready()]
+            for i in done:
+                rows[i] = pending.pop(i).get()
                 if progress:
                     progress(len(rows), len(jobs))
-            if should_stop and should_stop():
-                pending.clear()
-                for f in running:
-                    f.cancel()
+            if not done:
+                time.sleep(0.05)
+        else:
+            pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
     return [rows[i] for i in sorted(rows)]
 
 

@@ -286,7 +286,14 @@ def figures(rows: list[dict[str, Any]], out: Path) -> list[Path]:
 
 
 def write_outputs(
-    rows, agg, out_dir, seeds: int, wall_s: float, command: str, report: str | None = None
+    rows,
+    agg,
+    out_dir,
+    seeds: int,
+    wall_s: float,
+    command: str,
+    report: str | None = None,
+    draw: bool = True,
 ) -> list[Path]:
     """Write runs.csv, results.json, table.md, results.md and the figures into ``out_dir``;
     also the Markdown to ``report`` (figure links relative to it) when given."""
@@ -311,7 +318,8 @@ def write_outputs(
     atomic_write_bytes(out / "table.md", lambda f: f.write(md.encode()))
     atomic_write_bytes(out / "results.md", lambda f: f.write(md.encode()))
     written += [out / "runs.csv", out / "results.json", out / "table.md", out / "results.md"]
-    written += figures(rows, out)
+    if draw:
+        written += figures(rows, out)
     if report:
         rp = Path(report)
         import os
