@@ -26,7 +26,6 @@ import os
 import socket
 import statistics
 import sys
-import tempfile
 import threading
 import time
 import tomllib
@@ -495,15 +494,12 @@ def run_one(
 
 
 def _verify(result, sc, opts) -> tuple[bool, str]:
-    from reactionless.planfile import read_plan, write_plan
+    """The ``verify`` checks on the plan file the result would be written as (in memory)."""
+    from reactionless.planfile import PlanFile
     from reactionless.verify import verify_plan
 
     try:
-        with tempfile.TemporaryDirectory(prefix="reactionless-campaign-") as tmp:
-            path = write_plan(
-                Path(tmp) / "plan.npz", result, sc.robot, sc.mounts, opts, include_tree=False
-            )
-            verdict = verify_plan(read_plan(path))
+        verdict = verify_plan(PlanFile.from_result(result, sc.robot, sc.mounts, opts))
     except Exception as exc:
         return False, _line(f"verification error: {type(exc).__name__}: {exc}")
     failed = sorted({c.name for c in verdict.checks if not c.passed})
