@@ -41,20 +41,20 @@ def test_direction_cone_inside_outside_and_root():
         assert m[1] == inside
     # a goal behind every node: only the root remains
     choice = select_parent(z, parent, np.array([-5.0, -5.0]), c)
-    assert choice.index == 0 and choice.root_only
+    assert choice.node == 0 and choice.root_only
     # without the criterion the nearest node wins
-    assert select_parent(z, parent, np.array([1.1, 1.2]), None).index == 2
+    assert select_parent(z, parent, np.array([1.1, 1.2]), None).node == 2
     # with it, node 2 (heading +y) accepts a goal straight ahead
-    assert select_parent(z, parent, np.array([1.0, 3.0]), c).index == 2
+    assert select_parent(z, parent, np.array([1.0, 3.0]), c).node == 2
 
 
 def test_select_parent_respects_exclusion():
     z = np.array([[0.0, 0.0], [1.0, 0.0]])
     parent = np.array([-1, 0])
     g = np.array([2.0, 0.0])
-    assert select_parent(z, parent, g, None).index == 1
-    assert select_parent(z, parent, g, None, exclude=np.array([False, True])).index == 0
-    assert select_parent(z, parent, g, None, exclude=np.array([True, True])).index == -1
+    assert select_parent(z, parent, g, None).node == 1
+    assert select_parent(z, parent, g, None, exclude=np.array([False, True])).node == 0
+    assert select_parent(z, parent, g, None, exclude=np.array([True, True])).node == -1
 
 
 # -- local planner (eq. 3) ----------------------------------------------------------------------

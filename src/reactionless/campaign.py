@@ -50,8 +50,17 @@ __all__ = [
     "run_one",
 ]
 
-SPEC_KEYS = ("name", "description", "scenarios", "features", "seeds", "options", "grid")
-SPEC_KEYS += ("verify", "retries")
+SPEC_KEYS: tuple[str, ...] = (
+    "name",
+    "description",
+    "scenarios",
+    "features",
+    "seeds",
+    "options",
+    "grid",
+    "verify",
+    "retries",
+)
 SCENARIO_KEYS = ("name", "features")
 SEED_KEYS = ("start", "count")
 REJECTION_CAUSES = ("joint_limit", "singularity", "field_of_view", "numerical", "no_parent")
@@ -235,7 +244,7 @@ def parse_spec(
         elif default_features is not None:
             flist = _features(default_features, "features", fail)
         else:
-            flist = [None]
+            flist = [None]  # type: ignore[list-item]  # the scenario's own count
         for nf in flist:
             try:
                 sc = load_scenario(source, features=nf)
@@ -627,7 +636,7 @@ class _Processes:
 
     def __init__(self, workers: int):
         self.workers = workers
-        self.pool = None
+        self.pool: Any = None
         self.description = f"{workers} local process{'es' if workers != 1 else ''}"
 
     def start(self) -> None:
@@ -691,8 +700,8 @@ class _Dask:
     def __init__(self, scheduler: str | None, workers: int):
         self.scheduler = scheduler
         self.workers = workers
-        self.client = None
-        self.cluster = None
+        self.client: Any = None
+        self.cluster: Any = None
         self.description = (
             f"Dask scheduler {scheduler}" if scheduler else f"Dask LocalCluster, {workers} workers"
         )

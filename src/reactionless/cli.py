@@ -368,7 +368,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
         raise OptionsError("--seeds and --workers must be >= 1")
     workers = args.workers or os.cpu_count() or 1
-    rows_sel = ROWS
+    rows_sel: list[tuple[str, int]] = list(ROWS)
     if args.rows:
         rows_sel = []
         for item in args.rows.split(","):
@@ -513,7 +513,12 @@ def build_parser() -> argparse.ArgumentParser:
     show = scs.add_parser("show", help="print a scenario as TOML")
     show.add_argument("name", help="built-in scenario name or a .toml path")
     show.set_defaults(func=cmd_scenario_show)
-    sc.set_defaults(func=lambda a: (sc.print_help(), EXIT_INPUT)[1])
+
+    def scenario_help(_args: argparse.Namespace) -> int:
+        sc.print_help()
+        return EXIT_INPUT
+
+    sc.set_defaults(func=scenario_help)
 
     pl = sub.add_parser(
         "plan",

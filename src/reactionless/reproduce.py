@@ -142,7 +142,7 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
         res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=job["seed"])
     pf = PlanFile.from_result(res, sc.robot, sc.mounts, opts)
     verdict = verify_plan(pf)
-    checks = {}
+    checks: dict[str, list[float]] = {}
     for c in verdict.checks:
         checks.setdefault(c.name, []).append(c.value)
     summ = plan_summary(res, sc.robot.arm_joints, len(sc.mounts))

@@ -264,9 +264,9 @@ def figures(rows: list[dict[str, Any]], out: Path) -> list[Path]:
                 for i in range(0, len(corners), step):
                     c = corners[i, cam]
                     ax.plot(*np.vstack([c, c[:1]]).T, color="0.7", lw=0.6)
-                for i, col in ((0, "tab:blue"), (-1, "tab:green")):
-                    c = corners[i, cam]
-                    ax.plot(*np.vstack([c, c[:1]]).T, color=col, lw=2)
+                for last, colour in ((0, "tab:blue"), (-1, "tab:green")):
+                    c = corners[last, cam]
+                    ax.plot(*np.vstack([c, c[:1]]).T, color=colour, lw=2)
                 k = len(p["desired"]) // corners.shape[1]
                 ax.plot(p["desired"][cam * k], p["desired"][cam * k + 1], "rx", ms=9, mew=2)
                 ax.set_xlim(-0.1 * W, 1.1 * W)

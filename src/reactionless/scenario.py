@@ -386,7 +386,14 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
             if k in ("fx", "fy") and not intr[k] > 0:
                 raise c.fail(f"{key}.{k}", f"expected a focal length > 0 [px], got {v}")
         try:
-            camera = PinholeCamera(**intr)
+            camera = PinholeCamera(
+                intr["fx"],
+                intr["fy"],
+                intr["cx"],
+                intr["cy"],
+                int(intr["width"]),
+                int(intr["height"]),
+            )
         except ReactionlessError as exc:
             raise c.fail(key, one_line(exc)) from exc
         target = _target(c, cam["target"], f"{key}.target")
@@ -477,31 +484,32 @@ def _build(data: dict, where: str, folder: Path | None, features: int | None) ->
         s_d = c.vector(
             dt_["features"], "desired.features", system.m, f" for {system.m} features ({fnames})"
         )
-        k = system.per_camera
+        per = system.per_camera
         for i, (m, sl) in enumerate(zip(mounts_t, system.camera_slices(), strict=True)):
             xg, yg, a = s_d[sl][:3]
             cam = m.camera
             who = f"camera {m.name!r} (cameras[{i}])"
             if not cam.contains(np.array([[xg, yg]]))[0]:
                 raise c.fail(
-                    f"desired.features[{i * k}:{i * k + 2}]",
+                    f"desired.features[{i * per}:{i * per + 2}]",
                     f"{who}: centroid ({xg:g}, {yg:g}) px outside the {cam.width} x {cam.height} "
                     "image",
                 )
             if not a > 0:
                 raise c.fail(
-                    f"desired.features[{i * k + 2}]", f"{who}: expected an area > 0 px^2, got {a:g}"
+                    f"desired.features[{i * per + 2}]",
+                    f"{who}: expected an area > 0 px^2, got {a:g}",
                 )
             if a > cam.width * cam.height:
                 raise c.fail(
-                    f"desired.features[{i * k + 2}]",
+                    f"desired.features[{i * per + 2}]",
                     f"{who}: area {a:g} px^2 larger than the {cam.width} x {cam.height} image",
                 )
-            if k == 5:
+            if per == 5:
                 x, y = s_d[sl][3:5]
                 if not cam.contains(np.array([[x, y]]))[0]:
                     raise c.fail(
-                        f"desired.features[{i * k + 3}:{i * k + 5}]",
+                        f"desired.features[{i * per + 3}:{i * per + 5}]",
                         f"{who}: corner {spec.corner} at ({x:g}, {y:g}) px outside the "
                         f"{cam.width} x {cam.height} image",
                     )

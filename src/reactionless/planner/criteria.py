@@ -9,7 +9,7 @@ feature units.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -17,7 +17,7 @@ __all__ = ["ParentChoice", "ParentSelector", "select_parent", "direction_mask"]
 
 
 class ParentChoice(NamedTuple):
-    index: int  # chosen parent, -1 when no node is admissible
+    node: int  # chosen parent, -1 when no node is admissible
     root_only: bool  # the direction criterion left only the root as a candidate
 
 
@@ -83,7 +83,7 @@ class ParentSelector:
     def __init__(self, tail: int = 4096, kd_min: int = 8192):
         self.tail = tail
         self.kd_min = kd_min
-        self._kd = None
+        self._kd: Any = None
         self._n_indexed = 0
 
     @staticmethod

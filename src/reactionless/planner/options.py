@@ -185,4 +185,4 @@ def _num(v: object) -> bool:
 
 
 def _pos(v: object) -> bool:
-    return _num(v) and math.isfinite(v) and v > 0  # type: ignore[arg-type]
+    return _num(v) and math.isfinite(v) and v > 0  # type: ignore[arg-type,operator]

@@ -162,10 +162,10 @@ class ImageSpaceRRT:
             choice = selector.select(tree, n, z_r, cos_alpha, exclude)
             if choice.root_only:
                 counters["root_only"] += 1
-            if choice.index < 0:
+            if choice.node < 0:
                 rej["no_parent"] += 1
                 continue
-            p = choice.index
+            p = choice.node
             if goal:
                 tree.goal_ext[p] += 1
             node, cause = self._extend(tree, p, z_r, S)
@@ -273,7 +273,7 @@ class ImageSpaceRRT:
                 qs.append(np.array(q))
                 vs.append(v)
                 zdots.append(tree.zdot[i])
-                mus.append(tree.mu[i] if k == n - 1 else st.mu)
+                mus.append(tree.mu[i] if st is None or k == n - 1 else st.mu)
         q = np.array(qs)
         N = len(q)
         features = np.array([self.system.features(qi) for qi in q])

@@ -33,7 +33,8 @@ class FeatureSampler:
         desired: list[np.ndarray],
         image_margin: float = 0.0,
     ):
-        lo, hi, self._corner = [], [], []
+        lo: list[list[float]] = []
+        hi: list[list[float]] = []
         for cam, obs, s_d in zip(cameras, initial, desired, strict=True):
             uv = obs.corners_px
             a_i, a_d = float(obs.values[2]), float(s_d[2])

@@ -55,6 +55,13 @@ class _Blocked:
 class Tree:
     """Growable tree of paired feature / configuration nodes. ``parent[0] == -1`` (the root)."""
 
+    z: np.ndarray
+    u: np.ndarray
+    uc: np.ndarray
+    parent: np.ndarray
+    goal_ext: np.ndarray
+    free: np.ndarray
+
     def __init__(self, n_features: int, nq: int, n_joints: int, capacity: int = 1024):
         self.m, self.nq, self.n = n_features, nq, n_joints
         self.size = 0
@@ -79,7 +86,7 @@ class Tree:
             "free": ((cap,), np.bool_),  # no heading (the root): always a cone candidate
         }
         for name, (shape, dtype) in shapes.items():
-            new = np.zeros(shape, dtype=dtype)
+            new: np.ndarray = np.zeros(shape, dtype=dtype)
             if self._cap:
                 new[: self.size] = getattr(self, name)[: self.size]
             setattr(self, name, new)
@@ -115,8 +122,8 @@ class Tree:
         self.drift[i] = drift
         self.parent[i] = parent
         self.goal_ext[i] = 0
-        d_p = z - self.z[parent] if parent >= 0 else None
-        nd = float(np.sqrt(d_p @ d_p)) if d_p is not None else 0.0
+        d_p = z - self.z[parent] if parent >= 0 else np.zeros_like(z)
+        nd = float(np.sqrt(d_p @ d_p))
         if nd > 0.0:
             self.u[i] = d_p / nd
             self.uc[i] = float(self.u[i] @ self.z[i])

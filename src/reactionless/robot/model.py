@@ -181,8 +181,8 @@ class FreeFloatingRobot:
     def configuration(
         self,
         theta: Sequence[float] | np.ndarray,
-        base_position: Sequence[float] = (0.0, 0.0, 0.0),
-        base_quaternion: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+        base_position: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0),
+        base_quaternion: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0, 1.0),
     ) -> np.ndarray:
         """Pinocchio configuration from joint angles [rad], base position [m] (world) and base
         orientation quaternion ``[x, y, z, w]`` (world from base; normalised here)."""
