@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -23,3 +27,16 @@ def random_configuration(robot: FreeFloatingRobot, rng: np.random.Generator) -> 
     theta = rng.uniform(robot.lower, robot.upper)
     quat = rng.normal(size=4)
     return robot.configuration(theta, rng.uniform(-2, 2, size=3), quat)
+
+
+def run_cli(*args: str, cwd=None, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
+    """``python -m reactionless.cli ARGS`` in a subprocess, output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "reactionless.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=os.environ | {"PYTHONWARNINGS": "ignore"},
+        timeout=timeout,
+        **kw,
+    )

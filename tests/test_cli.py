@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 
+from conftest import run_cli
 from reactionless.cli import main
 
 PLAN_KEYS = {
@@ -25,14 +23,7 @@ PLAN_KEYS = {
 }
 
 
-def run(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "reactionless.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        env=os.environ | {"PYTHONWARNINGS": "ignore"},
-    )
+run = run_cli
 
 
 def test_help_lists_every_command():

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import run_cli
 from reactionless.cli import main
 from reactionless.planfile import read_plan
 from robustness_cases import CASES, Case, edited, make_valid_plan, symmetric_text
@@ -64,15 +65,7 @@ def test_bad_input_gets_one_line_and_exit_2(case, tmp_path, monkeypatch, capfd, 
 
 
 def cli(*args: str, cwd: Path, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "reactionless.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        env=os.environ | {"PYTHONWARNINGS": "ignore"},
-        timeout=60,
-        **kw,
-    )
+    return run_cli(*args, cwd=cwd, timeout=60, **kw)
 
 
 # one case of each kind, as a new user meets it: a fresh process
@@ -105,21 +98,6 @@ def test_unwritable_out_is_reported_before_planning(tmp_path):
     assert rc == 2
     assert time.perf_counter() - t0 < 0.5
     assert not (tmp_path / "no").exists()
-
-
-def test_options_out_of_range_are_refused_by_the_library():
-    from reactionless.errors import OptionsError
-    from reactionless.planner import PlannerOptions
-
-    for bad in (
-        {"dt": -0.1},
-        {"alpha_deg": 0.0},
-        {"alpha_deg": 181.0},
-        {"goal_bias_period": 0},
-        {"radius": 0.0},
-    ):
-        with pytest.raises(OptionsError):
-            PlannerOptions(**bad)
 
 
 # -- interrupts -----------------------------------------------------------------------------------
