@@ -12,12 +12,11 @@ from reactionless.planner import (
     ImageSpaceRRT,
     PlannerOptions,
     Tree,
-    direction_mask,
     local_plan,
-    select_parent,
 )
 from reactionless.reproduce import ROWS as TABLE_II_ROWS
 from reactionless.scenario import load_scenario
+from reference_criteria import direction_mask, select_parent
 
 
 @pytest.fixture(scope="module")
@@ -134,8 +133,8 @@ def test_nan_never_enters_the_tree(sym):
     J_r = st.law.J_r.copy()
     J_r[0, 0] = np.nan
     tree.add(-1, S * st.features, np.zeros(system.m), st.robot.q, J_r, st.B_r, st.mu)
-    node, cause = planner._extend(tree, 0, S * sym.desired_features, S)
-    assert node == -1 and cause == "numerical" and tree.size == 1
+    ext = planner._extend(tree, 0, S * sym.desired_features, S)
+    assert not ext.ok and ext.node == -1 and ext.cause == "numerical" and tree.size == 1
 
 
 # -- budgets, outcomes, determinism -------------------------------------------------------------

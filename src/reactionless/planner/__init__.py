@@ -7,13 +7,13 @@ or interrupted), the backtracked :class:`Trajectory` (to the best node on failur
 """
 
 from reactionless.planner.constraints import CAUSES, Constraints
-from reactionless.planner.criteria import ParentChoice, direction_mask, select_parent
+from reactionless.planner.criteria import ParentChoice, ParentSelector
 from reactionless.planner.direct import DirectServo
-from reactionless.planner.extension import integrate_step
+from reactionless.planner.extension import Extension, Step, Substep, integrate_step
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
-from reactionless.planner.rrt import REJECTION_CAUSES, ImageSpaceRRT, Progress, feature_scale
+from reactionless.planner.rrt import REJECTION_CAUSES, ImageSpaceRRT, Progress
 from reactionless.planner.sampling import FeatureSampler
 from reactionless.planner.tree import Tree
 
@@ -21,20 +21,21 @@ __all__ = [
     "CAUSES",
     "Constraints",
     "DirectServo",
+    "Extension",
     "REJECTION_CAUSES",
     "FeatureSampler",
     "ImageSpaceRRT",
     "Outcome",
     "ParentChoice",
+    "ParentSelector",
     "PlanResult",
     "PlanStats",
     "PlannerOptions",
     "Progress",
+    "Step",
+    "Substep",
     "Trajectory",
     "Tree",
-    "direction_mask",
-    "feature_scale",
     "integrate_step",
     "local_plan",
-    "select_parent",
 ]

@@ -13,7 +13,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["ParentChoice", "ParentSelector", "select_parent", "direction_mask"]
+__all__ = ["ParentChoice", "ParentSelector"]
 
 
 class ParentChoice(NamedTuple):
@@ -21,57 +21,12 @@ class ParentChoice(NamedTuple):
     root_only: bool  # the direction criterion left only the root as a candidate
 
 
-def direction_mask(
-    z: np.ndarray, parent: np.ndarray, z_r: np.ndarray, cos_alpha: float
-) -> np.ndarray:
-    """Boolean mask of the nodes satisfying eq. 1 for the goal ``z_r``.
-
-    ``z`` (N, m) node features, ``parent`` (N,) parent indices (-1 for the root). Nodes whose
-    ``d_p`` or ``d_r`` is zero count as candidates (no heading to respect, or already there).
-    """
-    d_r = z_r - z
-    d_p = z - z[np.maximum(parent, 0)]
-    dot = np.einsum("ij,ij->i", d_r, d_p)
-    nr = np.einsum("ij,ij->i", d_r, d_r)
-    npp = np.einsum("ij,ij->i", d_p, d_p)
-    # cos(angle) >= cos(alpha)  <=>  dot >= cos(alpha) |d_r| |d_p|  (no division, no NaN)
-    ok = dot >= cos_alpha * np.sqrt(nr * npp)
-    ok |= npp == 0.0
-    ok[parent < 0] = True
-    return ok
-
-
-def select_parent(
-    z: np.ndarray,
-    parent: np.ndarray,
-    z_r: np.ndarray,
-    cos_alpha: float | None,
-    exclude: np.ndarray | None = None,
-) -> ParentChoice:
-    """Nearest node to ``z_r`` among those passing eq. 1 (``cos_alpha=None``: no criterion) and
-    not excluded (``exclude`` boolean mask)."""
-    d = z_r - z
-    dist2 = np.einsum("ij,ij->i", d, d)
-    if cos_alpha is not None:
-        mask = direction_mask(z, parent, z_r, cos_alpha)
-    else:
-        mask = np.ones(len(z), dtype=bool)
-    if exclude is not None:
-        mask &= ~exclude
-    n_cand = int(np.count_nonzero(mask))
-    if n_cand == 0:
-        return ParentChoice(-1, False)
-    dist2 = np.where(mask, dist2, np.inf)
-    i = int(np.argmin(dist2))
-    root_only = cos_alpha is not None and n_cand == 1 and parent[i] < 0
-    return ParentChoice(i, bool(root_only))
-
-
 class ParentSelector:
     """Exact eqs. 1-2 parent selection over a growing :class:`~reactionless.planner.tree.Tree`,
     in time nearly flat in its size.
 
-    The same answer as :func:`select_parent` (the nearest admissible node). Each node's heading
+    The answer is the nearest admissible node (tests/reference_criteria.py holds a brute-force
+    reference that the tests compare it with). Each node's heading
     ``u_i = d_p / |d_p|`` and ``c_i = u_i . s_i`` are stored once, so the cone test of eq. 1 for
     every node is one matrix-vector product: ``u_i . (s_r - s_i) = u_i . s_r - c_i >=
     cos(alpha) |s_r - s_i|``. Small trees are scanned in one vectorised pass; past ``kd_min``
@@ -106,8 +61,9 @@ class ParentSelector:
         cos_alpha: float | None,
         exclude: np.ndarray | None = None,
     ) -> ParentChoice:
-        """Parent for the goal ``z_r`` among the tree's nodes ``0 .. n-1`` (same contract as
-        :func:`select_parent`; ``exclude`` is a boolean array over at least ``n`` nodes)."""
+        """Parent for the goal ``z_r`` among the tree's nodes ``0 .. n-1``: the nearest node
+        (eq. 2) passing eq. 1 (``cos_alpha=None``: no criterion) and not excluded (``exclude``:
+        a boolean array over at least ``n`` nodes). ``node == -1`` when none is admissible."""
         if n - self._n_indexed > self.tail and n >= self.kd_min:
             from scipy.spatial import cKDTree
 

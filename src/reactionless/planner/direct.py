@@ -96,23 +96,23 @@ class DirectServo:
                 outcome = Outcome("interrupted", f"interrupted at t = {k * o.dt:.2f} s")
                 break
             sdot = -o.gain * (st.features - s_d)
-            rows, cause = integrate_step(
+            step = integrate_step(
                 sys_, self.constraints, st.robot.q, st.law.J_r, st.B_r, sdot, o.dt, o.substeps
             )
-            if cause:
-                rej[cause] += 1
-                label = cause.replace("_", " ")
+            if not step.ok:
+                rej[step.cause] += 1
+                label = step.cause.replace("_", " ")
                 outcome = Outcome(
                     "failure", f"{label} constraint violated at t = {(k + 1) * o.dt:.2f} s"
                 )
                 break
-            for q, v, st_row in rows:
-                qs.append(np.array(q))
-                vs.append(v)
+            for row in step.rows:
+                qs.append(np.array(row.q))
+                vs.append(row.v)
                 sdots.append(sdot)
-                mus.append(st_row.mu)
-                feats.append(st_row.features)
-            st = rows[-1][2]
+                mus.append(row.state.mu)
+                feats.append(row.state.features)
+            st = step.end.state
             k += 1
         q = np.array(qs)
         N = len(q)

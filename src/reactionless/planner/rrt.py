@@ -21,16 +21,16 @@ import numpy as np
 from reactionless.errors import ReactionlessError
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import ParentSelector
-from reactionless.planner.extension import integrate_step
+from reactionless.planner.extension import Extension, Step, integrate_step
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
 from reactionless.planner.sampling import FeatureSampler
 from reactionless.planner.tree import Tree
-from reactionless.servo import EyeInHandSystem, SystemState
-from reactionless.vision import feature_scale as _feature_scale
+from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
+from reactionless.vision import feature_scale
 
-__all__ = ["ImageSpaceRRT", "Progress", "feature_scale", "REJECTION_CAUSES"]
+__all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES"]
 
 REJECTION_CAUSES = ("joint_limit", "singularity", "field_of_view", "numerical", "no_parent")
 
@@ -44,11 +44,6 @@ class Progress:
     best_distance: float
     elapsed_s: float
     max_iterations: int
-
-
-def feature_scale(system: EyeInHandSystem, s_d: np.ndarray) -> np.ndarray:
-    """Scaled feature units of a system (see :func:`reactionless.vision.feature_scale`)."""
-    return _feature_scale(s_d, len(system.mounts))
 
 
 class ImageSpaceRRT:
@@ -85,7 +80,7 @@ class ImageSpaceRRT:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         seed_value = None if isinstance(seed, np.random.Generator) else seed
         s_d = np.asarray(s_d, dtype=float)
-        S = feature_scale(sys_, s_d)
+        S = feature_scale(s_d, len(sys_.mounts))
         z_d = S * s_d
         rej = dict.fromkeys(REJECTION_CAUSES, 0)
         counters = {"root_only": 0, "goal": 0, "settle": 0}
@@ -168,10 +163,11 @@ class ImageSpaceRRT:
             p = choice.node
             if goal:
                 tree.goal_ext[p] += 1
-            node, cause = self._extend(tree, p, z_r, S)
-            if node < 0:
-                rej[cause] += 1
+            ext = self._extend(tree, p, z_r, S)
+            if not ext.ok:
+                rej[ext.cause] += 1
                 continue
+            node = ext.node
             d = float(np.linalg.norm(tree.z[node] - z_d))
             if d < best_d:
                 best, best_d = node, d
@@ -189,24 +185,24 @@ class ImageSpaceRRT:
         assert outcome is not None
         return finish(outcome, best, it)
 
-    def _step(self, q_p, J_r, B_r, sdot):
+    def _step(self, q_p, J_r, B_r, sdot) -> Step:
         o = self.options
         return integrate_step(self.system, self.constraints, q_p, J_r, B_r, sdot, o.dt, o.substeps)
 
-    def _extend(self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray) -> tuple[int, str]:
-        """Extend the tree from node ``p`` towards ``z_r``; returns ``(node, "")`` or
-        ``(-1, cause)``."""
+    def _extend(self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray) -> Extension:
+        """Extend the tree from node ``p`` towards ``z_r``: the local planner (eq. 3), one
+        integrated step, and the new node when every constraint holds."""
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, o.gain, o.beta, o.a_bound)
-        rows, cause = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S)
-        if cause:
-            return -1, cause
-        q_new, _, st = rows[-1]
+        step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S)
+        if not step.ok:
+            return Extension(cause=step.cause)
+        q_new, st = step.end.q, step.end.state
         z_meas = S * st.features
         z_int = tree.z[p] + zdot * o.dt
         z_store = z_meas if o.feature_update == "measured" else z_int
         drift = float(np.linalg.norm(z_int - z_meas))
-        return tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift), ""
+        return Extension(tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift))
 
     def _settle(
         self,
@@ -229,10 +225,10 @@ class ImageSpaceRRT:
                 return node, "settling cut by the time budget"
             if should_stop is not None and should_stop():
                 return node, "settling interrupted"
-            child, cause = self._extend(tree, node, z_d, S)
-            if child < 0:  # keep the last valid node; the summary reports the final rates
-                return node, f"settling stopped by the {cause.replace('_', ' ')} constraint"
-            node = child
+            ext = self._extend(tree, node, z_d, S)
+            if not ext.ok:  # keep the last valid node; the summary reports the final rates
+                return node, f"settling stopped by the {ext.cause.replace('_', ' ')} constraint"
+            node = ext.node
             counters["settle"] += 1
         return node, "" if self._at_rest(tree, node, z_d, S, arms) else "settling step limit"
 
@@ -262,13 +258,13 @@ class ImageSpaceRRT:
         for row in range(1, len(path)):
             i, p = path[row], tree.parent[path[row]]
             sdot = tree.zdot[i] / S
+            steps: list[tuple[np.ndarray, np.ndarray, SystemState | None]]
             if n == 1:
-                steps = [
-                    (tree.q[i], np.concatenate([tree.B_r[p] @ sdot, tree.J_r[p] @ sdot]), None)
-                ]
+                steps = [(tree.q[i], reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot), None)]
             else:
-                steps, cause = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot)
-                assert not cause and np.array_equal(steps[-1][0], tree.q[i])
+                step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot)
+                assert step.ok and np.array_equal(step.end.q, tree.q[i])
+                steps = [(r.q, r.v, r.state) for r in step.rows]
             for k, (q, v, st) in enumerate(steps):
                 qs.append(np.array(q))
                 vs.append(v)

@@ -223,16 +223,9 @@ class FreeFloatingRobot:
         if q.shape != (model.nq,) or not np.isfinite(q).all():
             raise ConfigurationError(f"configuration must be {model.nq} finite numbers")
         # crba with the WORLD convention also fills the joint Jacobians used by getFrameJacobian.
-        M = pin.crba(model, data, q, pin.Convention.WORLD)
-        if not self._crba_full:
-            M = np.triu(M) + np.triu(M, 1).T  # older bindings fill the upper triangle only
+        M = self._mass_matrix(q, pin.Convention.WORLD)
         pin.updateFramePlacements(model, data)
-        Hb, Hbm = M[:6, :6], M[:6, 6:]
-        try:
-            Hb_inv = np.linalg.inv(Hb)
-        except np.linalg.LinAlgError as exc:  # e.g. a massless base in a user URDF
-            raise NumericalError("the base inertia block H_b is singular") from exc
-        base_map = -(Hb_inv @ Hbm)
+        Hb_inv, base_map = _momentum_maps(M)
         # Eliminating the linear momentum rows leaves the Schur complement S of the linear block,
         # the inverse of the angular block of H_b^{-1}; the base angular velocity is then
         # w = -S^{-1} I~_bm theta_dot, so I~_bm = -S base_map[3:].
@@ -256,9 +249,13 @@ class FreeFloatingRobot:
     def base_map(self, q: np.ndarray) -> np.ndarray:
         """Only ``-H_b^{-1} H_bm`` (6, n) at ``q``: the base twist (base frame) per unit joint rate
         under zero momentum. Cheaper than :meth:`evaluate` (mass matrix only)."""
-        M = pin.crba(self.model, self._data, q)
-        Hb = M[:6, :6] if self._crba_full else np.triu(M[:6, :6]) + np.triu(M[:6, :6], 1).T
-        return -np.linalg.solve(Hb, M[:6, 6:])
+        return _momentum_maps(self._mass_matrix(q))[1]
+
+    def _mass_matrix(self, q: np.ndarray, convention=pin.Convention.LOCAL) -> np.ndarray:
+        """Joint-space mass matrix ``M(q)`` (nv, nv), symmetric (Pinocchio 3+ fills all of it;
+        older bindings only the upper triangle, mirrored here)."""
+        M = pin.crba(self.model, self._data, q, convention)
+        return M if self._crba_full else np.triu(M) + np.triu(M, 1).T
 
     # -- independent checks (Pinocchio's own algorithms, for tests and verification) ----------
     def centroidal_momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -333,6 +330,17 @@ class FreeFloatingRobot:
             f"FreeFloatingRobot({self.name!r}, joints={self.n_joints}, "
             f"cameras={list(self.camera_frames)}, mass={self.total_mass:.3f} kg)"
         )
+
+
+def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(H_b^{-1}, -H_b^{-1} H_bm)`` from the mass matrix: the zero-momentum base twist (base
+    frame) per unit joint rate (eq. 8 in momentum form). Raises :class:`NumericalError` when
+    ``H_b`` is singular (e.g. a massless base in a user URDF)."""
+    try:
+        Hb_inv = np.linalg.inv(M[:6, :6])
+    except np.linalg.LinAlgError as exc:
+        raise NumericalError("the base inertia block H_b is singular") from exc
+    return Hb_inv, -(Hb_inv @ M[:6, 6:])
 
 
 def builtin_urdf(variant: str = "table1") -> str:

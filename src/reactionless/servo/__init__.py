@@ -13,7 +13,12 @@ from reactionless.servo.reactionless import (
     ReactionlessSolution,
     modified_image_jacobian,
 )
-from reactionless.servo.system import CameraMount, EyeInHandSystem, SystemState
+from reactionless.servo.system import (
+    CameraMount,
+    EyeInHandSystem,
+    SystemState,
+    reactionless_velocity,
+)
 
 __all__ = [
     "CameraMount",
@@ -24,5 +29,6 @@ __all__ = [
     "ReactionlessLaw",
     "ReactionlessSolution",
     "modified_image_jacobian",
+    "reactionless_velocity",
     "svd_pinv",
 ]

@@ -116,10 +116,6 @@ class ReactionlessLaw:
         return ReactionlessSolution(mp.J_r @ s_dot, mp.mu, mp.primary_rank, mp.secondary_rank)
 
     def singularity_index(self, J1: np.ndarray, coupling_inertia: np.ndarray) -> float:
-        """``mu = sqrt(det(J_s J_s^T))`` (eq. 9) [(kg m^2)^3] at one configuration."""
-        _, _, Vr, _ = svd_pinv(J1, self.pinv)
-        Js = coupling_inertia - (coupling_inertia @ Vr.T) @ Vr
-        if not np.all(np.isfinite(Js)):
-            raise NumericalError("singularity index of a non-finite matrix")
-        sig = np.linalg.svd(Js, compute_uv=False)
-        return float(np.prod(sig)) if sig.size == coupling_inertia.shape[0] else 0.0
+        """``mu = sqrt(det(J_s J_s^T))`` (eq. 9) [(kg m^2)^3] at one configuration (the ``mu``
+        of :meth:`map`, its one implementation)."""
+        return self.map(J1, coupling_inertia).mu

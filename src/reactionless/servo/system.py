@@ -24,7 +24,16 @@ from reactionless.servo.reactionless import (
 )
 from reactionless.vision import FeatureSpec, Observation, PinholeCamera, PlanarTarget, observe
 
-__all__ = ["CameraMount", "EyeInHandSystem", "SystemState"]
+__all__ = ["CameraMount", "EyeInHandSystem", "SystemState", "reactionless_velocity"]
+
+
+def reactionless_velocity(J_r: np.ndarray, B_r: np.ndarray, s_dot: np.ndarray) -> np.ndarray:
+    """Full velocity ``v = [v_b; theta_dot]`` (nv,) for the raw feature rate ``s_dot`` (m,):
+    joint rates ``theta_dot = J_r s_dot`` (eq. 7) and the zero-momentum base twist
+    ``v_b = B_r s_dot`` [m/s, rad/s] in the base frame (eq. 8). ``J_r`` (n, m) and ``B_r``
+    (6, m) are the reactionless map of one configuration (:class:`SystemState`, or a tree node).
+    """
+    return np.concatenate([B_r @ s_dot, J_r @ s_dot])
 
 
 @dataclass(frozen=True)
@@ -80,7 +89,7 @@ class SystemState:
 
     def velocity(self, s_dot: np.ndarray) -> np.ndarray:
         """Full velocity ``[v_b; theta_dot]`` (base twist in the base frame, eq. 8)."""
-        return np.concatenate([self.B_r @ s_dot, self.law.J_r @ s_dot])
+        return reactionless_velocity(self.law.J_r, self.B_r, s_dot)
 
 
 class EyeInHandSystem:
