@@ -1,0 +1,132 @@
+"""The scenario, built section by section from its TOML tables.
+
+Each section has its own function and its own validation, called in this order: robot (and the
+cameras' frames), cameras and targets, features (per camera), law, planner, initial, desired.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from reactionless.errors import ReactionlessError, ScenarioError, one_line
+from reactionless.planner.options import PlannerOptions
+from reactionless.robot import FreeFloatingRobot
+from reactionless.scenario.cameras import camera_features, camera_tables, cameras_section
+from reactionless.scenario.fields import LAW_KEYS, TOP_KEYS, Fields, show
+from reactionless.scenario.robot_section import robot_section
+from reactionless.scenario.states import desired_section, initial_section
+from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
+from reactionless.vision import FeatureSpec
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A loaded, validated scenario.
+
+    Attributes:
+        name, description, nature: from the file.
+        source: where it came from (file path or ``builtin:<name>``).
+        robot: the free-floating robot, camera frames in camera order.
+        mounts: the cameras with their targets.
+        spec: feature choice (6 or 10 features in all).
+        q_init: initial configuration (Pinocchio form), at rest.
+        desired_theta: desired joint angles [rad] when the desired image is given that way.
+        desired_features: the desired feature vector ``s_d`` [px, px^2].
+        options: planner options (file's ``[planner]`` table over the defaults).
+        data: the scenario as loaded (plain TOML data, for plan files).
+    """
+
+    name: str
+    description: str
+    nature: str
+    source: str
+    robot: FreeFloatingRobot
+    mounts: tuple[CameraMount, ...]
+    spec: FeatureSpec
+    q_init: np.ndarray
+    desired_theta: np.ndarray | None
+    desired_features: np.ndarray
+    options: PlannerOptions
+    law: ReactionlessLaw
+    data: dict[str, Any] = field(repr=False)
+
+    @property
+    def n_features(self) -> int:
+        return self.spec.size * len(self.mounts)
+
+    def system(self) -> EyeInHandSystem:
+        return EyeInHandSystem(self.robot, self.mounts, self.spec, self.law)
+
+
+def build(data: dict, where: str, folder: Path | None, features: int | None) -> Scenario:
+    """The scenario of ``data`` (parsed TOML); ``where`` names it in messages, ``folder``
+    resolves a relative URDF path, ``features`` overrides ``[features].count``."""
+    c = Fields(where)
+    c.table(data, "", TOP_KEYS, ("robot", "cameras", "initial", "desired"))
+    name = c.string(data.get("name", Path(where).stem or "scenario"), "name")
+    description = c.string(data.get("description", ""), "description", empty=True)
+    nature = c.string(data.get("nature", ""), "nature", empty=True)
+
+    cams, frames = camera_tables(c, data["cameras"])
+    robot, robot_label = robot_section(c, data["robot"], frames, folder)
+    mounts = cameras_section(c, cams, frames)
+    specs = camera_features(c, data.get("features", {}), cams, mounts, features)
+    spec = specs[0]  # one spec for all cameras, until per-camera feature lists exist
+    law = law_section(c, data.get("law", {}))
+    options = planner_section(c, data.get("planner", {}))
+    system = EyeInHandSystem(robot, mounts, spec, law)
+    q_init = initial_section(c, data["initial"], robot, robot_label, system, options)
+    desired_theta, s_d = desired_section(c, data["desired"], robot, robot_label, system, q_init)
+    return Scenario(
+        name=name,
+        description=description,
+        nature=nature,
+        source=where,
+        robot=robot,
+        mounts=mounts,
+        spec=spec,
+        q_init=q_init,
+        desired_theta=desired_theta,
+        desired_features=s_d,
+        options=options,
+        law=law,
+        data=data,
+    )
+
+
+def law_section(c: Fields, table: Any) -> ReactionlessLaw:
+    """``[law]``: the pseudo-inverse policy (``rtol``, ``damping``) of the reactionless law."""
+    lt = c.table(table, "law", LAW_KEYS)
+    try:
+        return ReactionlessLaw(PinvPolicy(**{k: c.number(v, f"law.{k}") for k, v in lt.items()}))
+    except ScenarioError:
+        raise
+    except ReactionlessError as exc:
+        raise c.fail("law", one_line(exc)) from exc
+
+
+def planner_section(c: Fields, table: Any) -> PlannerOptions:
+    """``[planner]`` over the defaults; each bad option is reported under its own key."""
+    pt = c.table(table, "planner", tuple(f.name for f in fields(PlannerOptions)))
+    for k, v in pt.items():
+        key = f"planner.{k}"
+        if isinstance(v, float) and not math.isfinite(v) and not (k == "time_limit" and v > 0):
+            raise c.fail(key, f"expected a finite number, got {v}")
+        try:
+            PlannerOptions.from_dict({k: v})
+        except ReactionlessError as exc:
+            msg = one_line(exc)
+            if msg.startswith(f"planner option {k}"):
+                msg = msg.rsplit(": ", 1)[-1]
+            raise c.fail(key, f"{msg}, got {show(v)}") from exc
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise c.fail(key, f"invalid value {show(v)}") from exc
+    try:
+        return PlannerOptions.from_dict(dict(pt))
+    except ReactionlessError as exc:
+        raise c.fail("planner", one_line(exc)) from exc
