@@ -20,7 +20,7 @@ import pinocchio as pin  # noqa: E402
 
 from reactionless.planfile import PlanFile, atomic_write_bytes  # noqa: E402
 from reactionless.servo import EyeInHandSystem  # noqa: E402
-from reactionless.vision import FeatureSpec, feature_scale  # noqa: E402
+from reactionless.vision import feature_scale  # noqa: E402
 
 __all__ = ["draw_figures", "robot_polylines", "draw_robot", "draw_model"]
 
@@ -37,14 +37,15 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _per_camera(t, values, names, ncam, ylabel, title, path, zero_line=False) -> Path:
-    """One panel per camera of per-feature time series (``values`` (N, m), camera blocks)."""
-    per = len(names) // ncam
+def _per_camera(t, values, names, slices, ylabel, title, path, zero_line=False) -> Path:
+    """One panel per camera of per-feature time series (``values`` (N, m), camera blocks
+    ``slices``)."""
+    ncam = len(slices)
     fig, axes = plt.subplots(1, ncam, figsize=(5 * ncam, 3.8), squeeze=False)
-    for k in range(ncam):
+    for k, sl in enumerate(slices):
         ax = axes[0, k]
-        for j in range(per):
-            ax.plot(t, values[:, k * per + j], label=names[k * per + j])
+        for j in range(sl.start, sl.stop):
+            ax.plot(t, values[:, j], label=names[j])
         if zero_line:
             ax.axhline(0, color="k", lw=0.5)
         ax.set_xlabel("time [s]")
@@ -111,12 +112,11 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
     t = a["time"]
     Q = plan.configurations()
     names = plan.meta["feature_names"]
-    ncam = len(mounts)
-    per = len(names) // ncam
+    specs = plan.feature_specs()
     s_d = a["desired_features"]
-    S = feature_scale(s_d, ncam)
-    corner = int(names[3].split(".")[-2][1:]) if per == 5 else None
-    system = EyeInHandSystem(robot, mounts, FeatureSpec(corner))
+    S = feature_scale(s_d, specs)
+    system = EyeInHandSystem(robot, mounts, specs)
+    slices = system.camera_slices()
     written = []
 
     # Fig. 3: robot at start and end, end-effector paths, targets
@@ -160,7 +160,7 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
         if desired_px is not None:
             uvd = desired_px[k]
             ax.plot(*np.vstack([uvd, uvd[:1]]).T, "--", color=COLORS[3], lw=2, label="desired")
-        blk = s_d[k * per : (k + 1) * per]
+        blk = s_d[slices[k]]
         ax.plot(blk[0], blk[1], "x", color=COLORS[3], ms=9, mew=2, label="desired centroid")
         ax.set_xlim(-0.5 - 0.05 * cam.width, cam.width * 1.05)
         ax.set_ylim(cam.height * 1.05, -0.5 - 0.05 * cam.height)
@@ -178,7 +178,7 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
             t,
             err,
             names,
-            ncam,
+            slices,
             "feature error [px] (area scaled)",
             "Convergence of the feature error (Fig. 4c)",
             out / "fig4c_feature_error.png",
@@ -239,7 +239,7 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
             t,
             a["feature_velocities"] * S,
             names,
-            ncam,
+            slices,
             "feature velocity [px/s] (area scaled)",
             "Feature velocities (Fig. 5c)",
             out / "fig5c_feature_velocities.png",

@@ -30,17 +30,23 @@ def per_arm_norms(joint_velocity: np.ndarray, arms: Sequence[np.ndarray]) -> lis
 
 
 def camera_slices(n_features: int, n_cameras: int) -> list[slice]:
+    """Equal blocks of ``n_features // n_cameras`` (cameras sharing one feature spec)."""
     k = n_features // n_cameras
     return [slice(i * k, (i + 1) * k) for i in range(n_cameras)]
 
 
 def per_camera_errors(
-    features: np.ndarray, desired: np.ndarray, scale: np.ndarray, n_cameras: int
+    features: np.ndarray,
+    desired: np.ndarray,
+    scale: np.ndarray,
+    cameras: int | Sequence[slice],
 ) -> list[float]:
     """Norm of the feature error per camera [px], in scaled units (centroid and corners in px,
-    area divided by ``2 sqrt(a_d)``)."""
+    area divided by ``2 sqrt(a_d)``, orientation times ``sqrt(a_d)/2``). ``cameras``: each
+    camera's slice of the feature vector, or the number of cameras sharing one spec."""
     e = (np.asarray(features) - np.asarray(desired)) * scale
-    return [float(np.linalg.norm(e[sl])) for sl in camera_slices(e.shape[0], n_cameras)]
+    slices = camera_slices(e.shape[0], cameras) if isinstance(cameras, int) else cameras
+    return [float(np.linalg.norm(e[sl])) for sl in slices]
 
 
 def plan_summary(
@@ -70,10 +76,24 @@ def plan_summary(
         "total_base_reaction_rad": total_base_reaction(ang, dt),
         "final_joint_velocity_norm": per_arm_norms(tr.joint_velocities[-1], arms),
         "final_feature_error_px": per_camera_errors(
-            tr.features[-1], result.desired_features, result.feature_scale, n_cameras
+            tr.features[-1],
+            result.desired_features,
+            result.feature_scale,
+            _slices_of(result.feature_names, n_cameras),
         ),
         "plan_file": plan_file,
     }
+
+
+def _slices_of(names: Sequence[str], n_cameras: int) -> list[slice]:
+    """Each camera's slice, read back from the feature names (each camera's block starts with
+    its ``"<camera>.xg"``)."""
+    from reactionless.vision import feature_slices, specs_from_names
+
+    cams = [n[:-3] for n in names if n.endswith(".xg")]
+    if len(cams) != n_cameras:
+        return camera_slices(len(names), n_cameras)
+    return feature_slices(specs_from_names(names, cams))
 
 
 def smoothness(velocity: np.ndarray, dt: float, deadband: float = 0.0) -> dict[str, float]:

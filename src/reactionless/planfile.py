@@ -30,7 +30,7 @@ from reactionless.errors import (
 from reactionless.planner import PlannerOptions, PlanResult
 from reactionless.robot import FreeFloatingRobot
 from reactionless.servo import CameraMount
-from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget
+from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget, specs_from_names
 
 __all__ = [
     "FORMAT",
@@ -148,6 +148,7 @@ def plan_meta(
     scenario: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``meta`` object of a plan (DESIGN section 6)."""
+    specs = specs_from_names(result.feature_names, [m.name for m in mounts])
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -165,8 +166,10 @@ def plan_meta(
                 "width": m.camera.width,
                 "height": m.camera.height,
                 "target": m.target.corners.tolist(),
+                "features": sp.kinds,
             }
-            for m in mounts
+            | ({} if sp.corner is None else {"corner": sp.corner})
+            for m, sp in zip(mounts, specs, strict=True)
         ],
         "feature_names": list(result.feature_names),
         "dt": options.dt / options.substeps,
@@ -273,6 +276,17 @@ class PlanFile:
                 for c in self.meta["cameras"]
             )
         except (KeyError, TypeError, ValueError, ReactionlessError) as exc:
+            raise PlanFileError(f"{self.path}: meta.cameras: {one_line(exc)}") from exc
+
+    def feature_specs(self) -> list[FeatureSpec]:
+        """Each camera's features: from ``meta.cameras[i].features`` (and ``corner``), or, in
+        files written before that key existed, from ``meta.feature_names``."""
+        cams = self.meta["cameras"]
+        try:
+            if all("features" in c for c in cams):
+                return [FeatureSpec.from_kinds(c["features"], c.get("corner")) for c in cams]
+            return specs_from_names(self.meta["feature_names"], [c["name"] for c in cams])
+        except ReactionlessError as exc:
             raise PlanFileError(f"{self.path}: meta.cameras: {one_line(exc)}") from exc
 
     def configurations(self) -> np.ndarray:
@@ -440,24 +454,27 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
     names = meta["feature_names"]
     if not str_list(names):
         raise bad("feature_names", "a non-empty list of feature names")
-    per, rem = divmod(len(names), len(cams))
-    corner = None
-    if not rem and per == 5:
-        try:
-            corner = int(names[3].rsplit(".", 2)[-2][1:])
-        except (ValueError, IndexError):
-            corner = -1
-    expected = (
-        [n for c in cams for n in FeatureSpec(corner).names(c["name"])]
-        if not rem and per in (3, 5) and corner != -1
-        else None
-    )
-    if names != expected:
+    try:
+        by_names = specs_from_names(names, [c["name"] for c in cams])
+    except ReactionlessError:
         raise bad(
             "feature_names",
-            "'<camera>.xg', '<camera>.yg', '<camera>.a' (and '<camera>.p<i>.x', "
-            f"'<camera>.p<i>.y') for each of the cameras {[c['name'] for c in cams]}",
-        )
+            "'<camera>.xg', '<camera>.yg', '<camera>.a' (then '<camera>.alpha', "
+            "'<camera>.p<i>.x', '<camera>.p<i>.y' as chosen) for each of the cameras "
+            f"{[c['name'] for c in cams]}",
+        ) from None
+    for i, (cam, spec) in enumerate(zip(cams, by_names, strict=True)):
+        if "features" not in cam:
+            continue
+        try:
+            listed = FeatureSpec.from_kinds(cam["features"], cam.get("corner"))
+        except (ReactionlessError, TypeError) as exc:
+            raise bad(f"cameras[{i}].features", f"a valid feature list ({one_line(exc)})") from None
+        if listed != spec:
+            raise bad(
+                f"cameras[{i}].features",
+                f"the features {spec.kinds} (corner {spec.corner}) that feature_names list",
+            )
     dt = meta["dt"]
     if not (is_num(dt) and math.isfinite(dt) and dt > 0):
         raise bad("dt", f"a finite number > 0 [s], got {dt!r}")

@@ -17,7 +17,7 @@ from reactionless.execute import simulate_execution
 from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
 from reactionless.planfile import PlanFile
 from reactionless.servo import EyeInHandSystem
-from reactionless.vision import FeatureSpec, feature_scale
+from reactionless.vision import feature_scale
 
 __all__ = ["Check", "Verdict", "verify_plan", "THRESHOLDS"]
 
@@ -94,11 +94,8 @@ def _verify(
     robot = plan.robot()
     mounts = plan.mounts()
     names = plan.meta["feature_names"]
-    per_cam = len(names) // len(mounts)
-    corner = None
-    if per_cam == 5:
-        corner = int(names[3].split(".")[-2][1:])
-    system = EyeInHandSystem(robot, mounts, FeatureSpec(corner))
+    specs = plan.feature_specs()
+    system = EyeInHandSystem(robot, mounts, specs)
     if list(system.feature_names) != list(names):
         raise PlanFileError(f"{plan.path}: feature names in the file do not match its cameras")
     Q = plan.configurations()
@@ -126,9 +123,10 @@ def _verify(
         float(np.linalg.norm(pin.log3(R0.T @ pin.Quaternion(qi[3:7]).toRotationMatrix())))
         for qi in Q
     )
-    feats = np.array([system.features(qi) for qi in Q])
+    feats = system.features_along(Q)  # orientations continuous along the motion
     s_d = a["desired_features"]
-    scale = feature_scale(s_d, len(mounts))
+    scale = feature_scale(s_d, specs)
+    slices = system.camera_slices()
     reproj = float(np.abs((feats - a["features"]) * scale).max())
     theta = a["joint_positions"]
     lim_ok = bool(np.all(theta >= robot.lower) and np.all(theta <= robot.upper))
@@ -137,7 +135,7 @@ def _verify(
     for qi in Q:
         obs = system.observe(robot.camera_poses(qi))
         fov_bad += sum(not o.visible for o in obs)
-    final_err = per_camera_errors(feats[-1], s_d, scale, len(mounts))
+    final_err = per_camera_errors(feats[-1], s_d, scale, slices)
     final_vel = per_arm_norms(a["joint_velocities"][-1], arms)
     tbr = total_base_reaction(w_rec, dt)
     tcons = float(np.abs(a["time"] - np.arange(N) * dt).max())
@@ -188,7 +186,7 @@ def _verify(
                 "substeps per interval)",
             )
         )
-        ex_err = per_camera_errors(system.features(ex.q[-1]), s_d, scale, len(mounts))
+        ex_err = per_camera_errors(system.features(ex.q[-1], feats[-1]), s_d, scale, slices)
         for k, e in enumerate(ex_err):
             checks.append(
                 c(

@@ -57,7 +57,7 @@ class DirectServo:
         o = self.options
         sys_ = self.system
         s_d = np.asarray(s_d, dtype=float)
-        S = feature_scale(s_d, len(sys_.mounts))
+        S = feature_scale(s_d, sys_.specs)
         arms = sys_.robot.arm_joints
         rej = dict.fromkeys(REJECTION_CAUSES, 0)
         try:
@@ -97,7 +97,15 @@ class DirectServo:
                 break
             sdot = -o.gain * (st.features - s_d)
             step = integrate_step(
-                sys_, self.constraints, st.robot.q, st.law.J_r, st.B_r, sdot, o.dt, o.substeps
+                sys_,
+                self.constraints,
+                st.robot.q,
+                st.law.J_r,
+                st.B_r,
+                sdot,
+                o.dt,
+                o.substeps,
+                st.features,
             )
             if not step.ok:
                 rej[step.cause] += 1

@@ -75,6 +75,7 @@ def integrate_step(
     sdot: np.ndarray,
     dt: float,
     substeps: int = 1,
+    reference: np.ndarray | None = None,
 ) -> Step:
     """Integrate ``dt`` [s] from ``q_p`` holding the raw feature rate ``sdot``.
 
@@ -82,6 +83,8 @@ def integrate_step(
     the step is split in ``n`` equal parts and the map is re-evaluated at the start of each part
     (the remedy to the executed base drift). Returns a :class:`Step` with one row per substep,
     or with the ``cause`` when a constraint or the numerics fail on the way.
+    ``reference``: the raw features at ``q_p``, against which orientation features are unwrapped
+    (each substep against the previous one), so that they stay continuous along the motion.
     """
     h = dt / substeps
     q = q_p
@@ -90,6 +93,7 @@ def integrate_step(
         if k > 0:
             st_k = rows[-1].state
             J_r, B_r = st_k.law.J_r, st_k.B_r
+            reference = st_k.features
         v = reactionless_velocity(J_r, B_r, sdot)
         if not np.all(np.isfinite(v)):
             return Step(cause="numerical")
@@ -99,7 +103,7 @@ def integrate_step(
         if not constraints.joints_ok(q[7:]):
             return Step(cause="joint_limit")
         try:
-            st = system.evaluate(q)
+            st = system.evaluate(q, reference)
         except NumericalError:
             return Step(cause="numerical")
         cause = constraints.check(st)

@@ -80,7 +80,7 @@ class ImageSpaceRRT:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         seed_value = None if isinstance(seed, np.random.Generator) else seed
         s_d = np.asarray(s_d, dtype=float)
-        S = feature_scale(s_d, len(sys_.mounts))
+        S = feature_scale(s_d, sys_.specs)
         z_d = S * s_d
         rej = dict.fromkeys(REJECTION_CAUSES, 0)
         counters = {"root_only": 0, "goal": 0, "settle": 0}
@@ -185,16 +185,18 @@ class ImageSpaceRRT:
         assert outcome is not None
         return finish(outcome, best, it)
 
-    def _step(self, q_p, J_r, B_r, sdot) -> Step:
+    def _step(self, q_p, J_r, B_r, sdot, s_p) -> Step:
         o = self.options
-        return integrate_step(self.system, self.constraints, q_p, J_r, B_r, sdot, o.dt, o.substeps)
+        return integrate_step(
+            self.system, self.constraints, q_p, J_r, B_r, sdot, o.dt, o.substeps, s_p
+        )
 
     def _extend(self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray) -> Extension:
         """Extend the tree from node ``p`` towards ``z_r``: the local planner (eq. 3), one
         integrated step, and the new node when every constraint holds."""
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, o.gain, o.beta, o.a_bound)
-        step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S)
+        step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S)
         if not step.ok:
             return Extension(cause=step.cause)
         q_new, st = step.end.q, step.end.state
@@ -262,7 +264,7 @@ class ImageSpaceRRT:
             if n == 1:
                 steps = [(tree.q[i], reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot), None)]
             else:
-                step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot)
+                step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot, tree.z[p] / S)
                 assert step.ok and np.array_equal(step.end.q, tree.q[i])
                 steps = [(r.q, r.v, r.state) for r in step.rows]
             for k, (q, v, st) in enumerate(steps):
@@ -272,7 +274,7 @@ class ImageSpaceRRT:
                 mus.append(tree.mu[i] if st is None or k == n - 1 else st.mu)
         q = np.array(qs)
         N = len(q)
-        features = np.array([self.system.features(qi) for qi in q])
+        features = self.system.features_along(q)
         return Trajectory(
             time=np.arange(N) * (self.options.dt / n),
             q=q,

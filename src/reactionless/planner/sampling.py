@@ -9,6 +9,10 @@ direction between the initial and desired directions (padded by ``ANGLE_PAD``), 
 ``rho sqrt(a)`` with ``rho`` between the initial and desired ``|offset| / sqrt(a)``. Corner and
 area are otherwise nearly redundant (both measure depth), and independent samples ask for
 near-impossible feature velocities that the law can only meet with large joint rates.
+An orientation ``alpha`` is sampled uniformly between the initial and desired ones (padded by
+``ANGLE_PAD``); with a corner as well, the corner direction turns with the sampled ``alpha``
+(only its residual beyond the rotation is sampled), which keeps the sample a similarity too.
+Blocks may differ between cameras (each camera's own ``FeatureSpec``).
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ class FeatureSampler:
     ):
         lo: list[list[float]] = []
         hi: list[list[float]] = []
+        corners: list[tuple[int, int, int]] = []  # (block start, corner, alpha or -1)
+        start = 0
         for cam, obs, s_d in zip(cameras, initial, desired, strict=True):
             uv = obs.corners_px
             a_i, a_d = float(obs.values[2]), float(s_d[2])
@@ -48,27 +54,46 @@ class FeatureSampler:
                 ylo = yhi = 0.5 * (cam.height - 1)
             block_lo = [xlo, ylo, min(a_i, a_d)]
             block_hi = [xhi, yhi, max(a_i, a_d)]
-            if obs.values.shape[0] == 5:
-                off_i = obs.values[3:5] - obs.values[:2]
-                off_d = s_d[3:5] - s_d[:2]
+            ia, ic = obs.spec.alpha_index, obs.spec.corner_index
+            dal = 0.0
+            if ia is not None:
+                al_i, al_d = float(obs.values[ia]), float(s_d[ia])
+                dal = al_d - al_i
+                block_lo.append(min(al_i, al_d) - ANGLE_PAD)
+                block_hi.append(max(al_i, al_d) + ANGLE_PAD)
+            if ic is not None:
+                off_i = obs.values[ic : ic + 2] - obs.values[:2]
+                off_d = s_d[ic : ic + 2] - s_d[:2]
                 phi_i = float(np.arctan2(off_i[1], off_i[0]))
-                dphi = float(np.angle(np.exp(1j * (np.arctan2(off_d[1], off_d[0]) - phi_i))))
+                dphi = float(
+                    np.angle(np.exp(1j * (np.arctan2(off_d[1], off_d[0]) - phi_i - dal)))
+                )
                 rho_i = float(np.hypot(*off_i) / np.sqrt(a_i))
                 rho_d = float(np.hypot(*off_d) / np.sqrt(a_d))
+                if ia is not None:  # the residual direction, turned by (alpha - alpha_i)
+                    phi_i -= float(obs.values[ia])
                 block_lo += [phi_i + min(0.0, dphi) - ANGLE_PAD, min(rho_i, rho_d)]
                 block_hi += [phi_i + max(0.0, dphi) + ANGLE_PAD, max(rho_i, rho_d)]
             lo.append(block_lo)
             hi.append(block_hi)
-        self.k = len(lo[0])
+            if ic is not None:
+                corners.append((start, start + ic, -1 if ia is None else start + ia))
+            start += len(block_lo)
         self.low = np.concatenate([np.asarray(b, float) for b in lo])
         self.high = np.concatenate([np.asarray(b, float) for b in hi])
+        c = np.array(corners, dtype=int).reshape(-1, 3)
+        self._start, self._corner, self._alpha = c[:, 0], c[:, 1], c[:, 2]
+        self._turn = self._alpha >= 0
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        """A random goal ``s_r`` (m,) [px, px^2]."""
+        """A random goal ``s_r`` (m,) [px, px^2, rad]."""
         s = rng.uniform(self.low, self.high)
-        if self.k == 5:  # corner = centroid + rho sqrt(a) (cos phi, sin phi)
-            b = s.reshape(-1, 5)
-            phi, r = b[:, 3].copy(), b[:, 4] * np.sqrt(b[:, 2])
-            b[:, 3] = b[:, 0] + r * np.cos(phi)
-            b[:, 4] = b[:, 1] + r * np.sin(phi)
+        if self._corner.size:  # corner = centroid + rho sqrt(a) (cos phi, sin phi)
+            st, ic = self._start, self._corner
+            phi = s[ic]
+            if self._turn.any():  # the sampled residual direction turned by alpha
+                phi = phi + np.where(self._turn, s[np.maximum(self._alpha, 0)], 0.0)
+            r = s[ic + 1] * np.sqrt(s[st + 2])
+            s[ic] = s[st] + r * np.cos(phi)
+            s[ic + 1] = s[st + 1] + r * np.sin(phi)
         return s

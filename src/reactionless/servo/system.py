@@ -4,7 +4,16 @@
 everything servoing needs: the robot state (layer 1), what each camera sees and its interaction
 matrix (layer 2), the modified image Jacobian ``J1 = L_m J_g`` (eq. 4) and the reactionless map
 ``J_r`` with the singularity index (eqs. 6, 9). Feature vectors stack the cameras in order, each
-camera contributing ``FeatureSpec.size`` features.
+camera contributing its own ``FeatureSpec.size`` features (one spec per camera, or one for all).
+
+The feature count is bounded by the dimension of the reactionless null space: the primary task
+(``m`` rows of ``J1``) and the zero-base-rotation task (3 rows) must both be met by the ``n``
+joint rates, so ``m <= n - 3`` (11 for the built-in 14-joint robot).
+
+Orientation features are defined modulo ``pi``; ``evaluate``/``features`` take the feature
+vector at the previous configuration of a motion as ``reference`` and return each ``alpha``
+nearest its reference there, so that ``alpha`` is continuous along the motion
+(``features_along`` does this for a whole sampled motion).
 """
 
 from __future__ import annotations
@@ -22,7 +31,14 @@ from reactionless.servo.reactionless import (
     ReactionlessMap,
     modified_image_jacobian,
 )
-from reactionless.vision import FeatureSpec, Observation, PinholeCamera, PlanarTarget, observe
+from reactionless.vision import (
+    FeatureSpec,
+    Observation,
+    PinholeCamera,
+    PlanarTarget,
+    feature_slices,
+    observe,
+)
 
 __all__ = ["CameraMount", "EyeInHandSystem", "SystemState", "reactionless_velocity"]
 
@@ -93,13 +109,25 @@ class SystemState:
 
 
 class EyeInHandSystem:
-    """Robot, camera mounts, feature choice and law, evaluated together."""
+    """Robot, camera mounts, feature choice and law, evaluated together.
+
+    Args:
+        robot: the free-floating robot (camera frames in camera order).
+        mounts: one per camera.
+        spec: one :class:`FeatureSpec` shared by every camera, or a sequence of one per camera.
+        law: the reactionless law.
+
+    Raises:
+        ModelError: frames that differ from the robot's, repeated camera names, a spec count
+            that differs from the camera count, or more features than the reactionless null
+            space has dimensions (``n_joints - 3``).
+    """
 
     def __init__(
         self,
         robot: FreeFloatingRobot,
         mounts: Sequence[CameraMount],
-        spec: FeatureSpec = FeatureSpec(),  # noqa: B008 (immutable)
+        spec: FeatureSpec | Sequence[FeatureSpec] = FeatureSpec(),  # noqa: B008 (immutable)
         law: ReactionlessLaw = ReactionlessLaw(),  # noqa: B008 (immutable)
     ):
         if tuple(m.frame for m in mounts) != robot.camera_frames:
@@ -110,37 +138,81 @@ class EyeInHandSystem:
         names = [m.name for m in mounts]
         if len(set(names)) != len(names):
             raise ModelError(f"camera names must be unique, got {names}")
+        specs = (spec,) * len(mounts) if isinstance(spec, FeatureSpec) else tuple(spec)
+        if len(specs) != len(mounts) or not all(isinstance(s, FeatureSpec) for s in specs):
+            raise ModelError(
+                f"expected one FeatureSpec per camera ({len(mounts)}), got {len(specs)}"
+            )
         self.robot = robot
         self.mounts = tuple(mounts)
-        self.spec = spec
+        self.specs: tuple[FeatureSpec, ...] = specs
         self.law = law
         self.feature_names: tuple[str, ...] = tuple(
-            n for m in self.mounts for n in spec.names(m.name)
+            n for m, sp in zip(self.mounts, specs, strict=True) for n in sp.names(m.name)
         )
         self.m = len(self.feature_names)
-        self.per_camera = spec.size
+        bound = robot.n_joints - 3
+        if self.m > bound:
+            raise ModelError(
+                f"{self.m} features exceed the {bound} dimensions of the reactionless null "
+                f"space ({robot.n_joints} joints - 3)"
+            )
+        self._slices = feature_slices(specs)
+        self._alpha_at = [
+            None if sp.alpha_index is None else sl.start + sp.alpha_index
+            for sp, sl in zip(specs, self._slices, strict=True)
+        ]
+
+    @property
+    def spec(self) -> FeatureSpec:
+        """The first camera's spec (every camera's when one spec is shared)."""
+        return self.specs[0]
+
+    @property
+    def per_camera(self) -> int:
+        """The first camera's feature count (every camera's when one spec is shared)."""
+        return self.specs[0].size
 
     def camera_slices(self) -> list[slice]:
         """Slice of the feature vector belonging to each camera."""
-        k = self.per_camera
-        return [slice(i * k, (i + 1) * k) for i in range(len(self.mounts))]
+        return list(self._slices)
 
-    def observe(self, poses: Sequence[pin.SE3]) -> tuple[Observation, ...]:
-        """What every camera sees from the given world-from-camera poses."""
+    def observe(
+        self, poses: Sequence[pin.SE3], reference: np.ndarray | None = None
+    ) -> tuple[Observation, ...]:
+        """What every camera sees from the given world-from-camera poses; orientations nearest
+        those of the feature vector ``reference`` (see the module docstring)."""
+        refs = (
+            [None if i is None else float(reference[i]) for i in self._alpha_at]
+            if reference is not None
+            else [None] * len(self.mounts)
+        )
         return tuple(
-            observe(m.camera, m.target, M, self.spec)
-            for m, M in zip(self.mounts, poses, strict=True)
+            observe(m.camera, m.target, M, sp, r)
+            for m, M, sp, r in zip(self.mounts, poses, self.specs, refs, strict=True)
         )
 
-    def evaluate(self, q: np.ndarray) -> SystemState:
-        """Evaluate configuration ``q``: robot, vision, ``J1`` and the reactionless map."""
+    def evaluate(self, q: np.ndarray, reference: np.ndarray | None = None) -> SystemState:
+        """Evaluate configuration ``q``: robot, vision, ``J1`` and the reactionless map;
+        ``reference``: the feature vector at the previous configuration of the motion."""
         rs = self.robot.evaluate(q)
-        obs = self.observe(rs.camera_poses)
+        obs = self.observe(rs.camera_poses, reference)
         features = np.concatenate([o.values for o in obs])
         J1 = modified_image_jacobian([o.L for o in obs], rs.generalized_jacobians)
         law = self.law.map(J1, rs.coupling_inertia)
         return SystemState(rs, obs, features, J1, law, rs.base_map @ law.J_r)
 
-    def features(self, q: np.ndarray) -> np.ndarray:
+    def features(self, q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
         """Feature vector seen at ``q`` (kinematics and projection only)."""
-        return np.concatenate([o.values for o in self.observe(self.robot.camera_poses(q))])
+        poses = self.robot.camera_poses(q)
+        return np.concatenate([o.values for o in self.observe(poses, reference)])
+
+    def features_along(self, Q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+        """Features (N, m) at the configurations ``Q`` (N, nq) of a motion, each orientation
+        unwrapped against the previous sample's (the first against ``reference``, if given)."""
+        out = []
+        ref = reference
+        for q in Q:
+            ref = self.features(q, ref)
+            out.append(ref)
+        return np.array(out).reshape(len(Q), self.m)

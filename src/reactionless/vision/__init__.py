@@ -9,8 +9,10 @@ Contract (DESIGN.md sections 1 and 3):
 - Camera twist: Pinocchio LOCAL, ``[v; w]`` (linear velocity of the camera origin, angular
   velocity), both in the camera frame. Every interaction matrix ``L`` (m x 6) gives
   ``s_dot = L [v; w]``; to first order ``s(oMc * exp6(dt [v; w])) - s(oMc) = L [v; w] dt``.
-- Features per camera, pixel units: ``[xg, yg, a]`` (centroid [px], area ``m00`` [px^2]) or, with
-  ``FeatureSpec(corner=i)``, ``[xg, yg, a, p_i.x, p_i.y]``; named ``"<camera>.xg"``, ...
+- Features per camera, pixel units: ``[xg, yg, a]`` (centroid [px], area ``m00`` [px^2]), then
+  with ``FeatureSpec(orientation=True)`` the orientation ``alpha`` [rad] (in pixels, continuous
+  along a motion given the previous value), then with ``FeatureSpec(corner=i)`` corner ``i``
+  ``[p_i.x, p_i.y]`` [px]; named ``"<camera>.xg"``, ..., ``"<camera>.alpha"``, ...
 - Moments are exact for the projected polygon (Green's theorem), computed in normalised
   coordinates and converted; interaction matrices from Chaumette, "Image moments: a general and
   useful set of features for visual servoing", IEEE T-RO 20(4), 2004.
@@ -23,14 +25,33 @@ planner.
 """
 
 from reactionless.vision.camera import PinholeCamera
-from reactionless.vision.features import Z_MIN, FeatureSpec, Observation, feature_scale, observe
+from reactionless.vision.features import (
+    FEATURE_KINDS,
+    VALID_FEATURE_LISTS,
+    Z_MIN,
+    FeatureSpec,
+    Observation,
+    feature_scale,
+    feature_slices,
+    observe,
+    specs_from_names,
+)
 from reactionless.vision.interaction import (
     moment_interaction,
+    orientation_interaction,
     plane_coefficients,
     point_interaction,
+    raw_moment_interaction,
     to_pixels,
 )
-from reactionless.vision.moments import Moments, image_moments, polygon_moments
+from reactionless.vision.moments import (
+    Moments,
+    image_moments,
+    orientation,
+    polygon_moments,
+    raw_moments_3,
+    unwrap_half_turn,
+)
 from reactionless.vision.render import render_polygon
 from reactionless.vision.target import AREA_RTOL, EDGE_RTOL, PLANARITY_RTOL, PlanarTarget
 
@@ -43,14 +64,23 @@ __all__ = [
     "Moments",
     "polygon_moments",
     "image_moments",
+    "raw_moments_3",
+    "orientation",
+    "unwrap_half_turn",
     "render_polygon",
+    "FEATURE_KINDS",
+    "VALID_FEATURE_LISTS",
     "FeatureSpec",
     "Observation",
     "feature_scale",
+    "feature_slices",
+    "specs_from_names",
     "observe",
     "Z_MIN",
     "point_interaction",
     "moment_interaction",
+    "raw_moment_interaction",
+    "orientation_interaction",
     "plane_coefficients",
     "to_pixels",
 ]

@@ -32,6 +32,34 @@ These follow from Chaumette's general ``L_{m_ij}`` by ``L_{x_g} = (L_{m10} - x_g
 (and likewise for ``y_g``); they are exact for a planar object (no approximation in the depth),
 which the finite-difference tests in ``tests/test_vision_interaction.py`` confirm to ~1e-9.
 
+Orientation ``alpha`` (``orientation_interaction``). Chaumette's general row for a raw moment
+of a planar object (Section III, exact), with ``m_kl = 0`` for ``k < 0`` or ``l < 0``:
+
+.. math::
+
+    L_{m_{ij}} = [&-i(A m_{ij} + B m_{i-1,j+1} + C m_{i-1,j}) - A m_{ij},\\
+                  -j(A m_{i+1,j-1} + B m_{ij} + C m_{i,j-1}) - B m_{ij}, \\\\
+                 &(i+j+3)(A m_{i+1,j} + B m_{i,j+1} + C m_{ij}) - C m_{ij},\\
+                  (i+j+3) m_{i,j+1} + j m_{i,j-1}, \\\\
+                 &-(i+j+3) m_{i+1,j} - i m_{i-1,j},\\ i m_{i-1,j+1} - j m_{i+1,j-1}],
+
+so the second-order rows need the moments up to order 3. The centred moments follow by the
+chain rule, ``L_mu20 = L_m20 - 2 x_g L_m10 + x_g^2 L_m00``, ``L_mu11 = L_m11 - y_g L_m10 -
+x_g L_m01 + x_g y_g L_m00``, ``L_mu02 = L_m02 - 2 y_g L_m01 + y_g^2 L_m00``. The feature is
+the orientation *measured in pixels* (what a user sees in the image; with ``f_x != f_y`` it
+differs from the orientation in normalised coordinates): pixel centred moments are
+``mu_pq,px = f_x f_y f_x^p f_y^q mu_pq``, so with ``X = f_x^2 mu20 - f_y^2 mu02`` and
+``Y = 2 f_x f_y mu11``
+
+.. math::
+
+    \\alpha = \\tfrac12 \\operatorname{atan2}(Y, X), \\qquad
+    L_\\alpha = \\frac{X L_Y - Y L_X}{2 (X^2 + Y^2)}.
+
+For ``f_x = f_y`` this is Chaumette's ``L_alpha`` (Section IV-B; its ``w_z`` entry is ``-1``:
+rolling the camera turns the image the other way). It is singular where ``X = Y = 0`` (a
+square or a disc has no principal axis).
+
 Pixel units (``to_pixels``): ``u = f_x x + c_x``, ``v = f_y y + c_y`` and ``a_px = f_x f_y a``,
 so the rows of ``x``-type features scale by ``f_x``, ``y``-type by ``f_y`` and the area by
 ``f_x f_y``; the columns (the twist) are unchanged.
@@ -49,7 +77,14 @@ from reactionless.errors import VisionError
 from reactionless.vision.camera import PinholeCamera
 from reactionless.vision.moments import Moments
 
-__all__ = ["point_interaction", "moment_interaction", "plane_coefficients", "to_pixels"]
+__all__ = [
+    "point_interaction",
+    "moment_interaction",
+    "raw_moment_interaction",
+    "orientation_interaction",
+    "plane_coefficients",
+    "to_pixels",
+]
 
 Kind = Literal["point", "centroid", "area", "moments"]
 
@@ -186,3 +221,78 @@ def to_pixels(L_norm: np.ndarray, camera: PinholeCamera, kind: Kind) -> np.ndarr
             f"unknown kind {kind!r}; valid kinds: 'point', 'centroid', 'area', 'moments'"
         )
     return L * scale[:, None]
+
+
+def raw_moment_interaction(
+    m: npt.ArrayLike, i: int, j: int, A: float, B: float, C: float
+) -> np.ndarray:
+    """Interaction row (6,) of the raw moment ``m_ij`` of a planar object (Chaumette 2004).
+
+    Args:
+        m: raw moments in normalised coordinates, ``m[k][l] = m_kl`` for ``k + l <= i + j + 1``
+            (for instance ``moments.raw_moments_3`` for ``i + j <= 2``).
+        i, j: the moment's orders, ``i, j >= 0``.
+        A, B, C: plane coefficients, ``1/Z = A x + B y + C`` [1/m].
+
+    Returns:
+        ``L_mij`` with ``d m_ij / dt = L_mij [v; w]`` (camera twist in the camera frame).
+    """
+    mm = np.asarray(m, dtype=float).tolist()
+    return np.array(_moment_row(mm, i, j, A, B, C))
+
+
+def _moment_row(m: list, i: int, j: int, A: float, B: float, C: float) -> list[float]:
+    def g(k: int, l_: int) -> float:
+        return m[k][l_] if k >= 0 and l_ >= 0 else 0.0
+
+    mij = m[i][j]
+    n = i + j + 3
+    return [
+        -i * (A * mij + B * g(i - 1, j + 1) + C * g(i - 1, j)) - A * mij,
+        -j * (A * g(i + 1, j - 1) + B * mij + C * g(i, j - 1)) - B * mij,
+        n * (A * m[i + 1][j] + B * m[i][j + 1] + C * mij) - C * mij,
+        n * m[i][j + 1] + j * g(i, j - 1),
+        -n * m[i + 1][j] - i * g(i - 1, j),
+        i * g(i - 1, j + 1) - j * g(i + 1, j - 1),
+    ]
+
+
+def orientation_interaction(
+    m: npt.ArrayLike, A: float, B: float, C: float, fx: float = 1.0, fy: float = 1.0
+) -> tuple[float, np.ndarray]:
+    """Orientation ``alpha`` [rad] of a planar object's image, measured in pixels, and its
+    interaction row ``L_alpha`` (6,) [rad/m, rad/rad] (see the module docstring).
+
+    Args:
+        m: raw moments up to order 3 in normalised coordinates (``moments.raw_moments_3``).
+        A, B, C: plane coefficients, ``1/Z = A x + B y + C`` [1/m].
+        fx, fy: focal lengths [px]; the defaults give the orientation in normalised coordinates.
+
+    Returns:
+        ``(alpha, L_alpha)``, ``alpha`` in ``(-pi/2, pi/2]``; NaNs when the image has no principal
+        axis (``X = Y = 0``).
+    """
+    mm = np.asarray(m, dtype=float).tolist()
+    a = mm[0][0]
+    xg, yg = mm[1][0] / a, mm[0][1] / a
+    L00, L10, L01 = (_moment_row(mm, i, j, A, B, C) for i, j in ((0, 0), (1, 0), (0, 1)))
+    L20, L11, L02 = (_moment_row(mm, i, j, A, B, C) for i, j in ((2, 0), (1, 1), (0, 2)))
+    mu20 = mm[2][0] - xg * mm[1][0]
+    mu11 = mm[1][1] - xg * mm[0][1]
+    mu02 = mm[0][2] - yg * mm[0][1]
+    fxx, fyy, fxy = fx * fx, fy * fy, fx * fy
+    X = fxx * mu20 - fyy * mu02
+    Y = 2.0 * fxy * mu11
+    den = X * X + Y * Y
+    if den == 0.0:
+        return math.nan, np.full(6, math.nan)
+    xx, xy, yy = xg * xg, xg * yg, yg * yg
+    row = []
+    for k in range(6):
+        d20 = L20[k] - 2.0 * xg * L10[k] + xx * L00[k]
+        d11 = L11[k] - yg * L10[k] - xg * L01[k] + xy * L00[k]
+        d02 = L02[k] - 2.0 * yg * L01[k] + yy * L00[k]
+        dX = fxx * d20 - fyy * d02
+        dY = 2.0 * fxy * d11
+        row.append(0.5 * (X * dY - Y * dX) / den)
+    return 0.5 * math.atan2(Y, X), np.array(row)

@@ -32,6 +32,31 @@ Units are those of the coordinates: normalised ``[-]`` or pixels (``m00`` [px^2]
 ``m20`` [px^4], ...). ``Moments.affine`` maps moments through ``u = s_x x + t_x``,
 ``v = s_y y + t_y`` (for instance normalised -> pixel: ``s = f``, ``t = c``).
 
+Third-order moments (for the interaction matrix of the orientation, ``raw_moments_3``), with
+the same ``c_i``:
+
+.. math::
+
+    m_{30} &= \\tfrac1{20} \\sum (x_i^3 + x_i^2 x_{i+1} + x_i x_{i+1}^2 + x_{i+1}^3) c_i, \\
+    m_{21} &= \\tfrac1{60} \\sum (x_i^2 (3 y_i + y_{i+1}) + 2 x_i x_{i+1} (y_i + y_{i+1})
+              + x_{i+1}^2 (y_i + 3 y_{i+1})) c_i,
+
+and ``m03``, ``m12`` by exchanging ``x`` and ``y``: the order-3 case of the general polygon
+moment ``m_pq = sum_i c_i sum_{k,l} C(k+l, l) C(p+q-k-l, q-l) x_i^k x_{i+1}^{p-k} y_i^l
+y_{i+1}^{q-l} / ((p+q+2)(p+q+1) C(p+q, p))``.
+
+The orientation of the region (Chaumette 2004, Section IV-B), the angle of its principal axis
+from the ``x`` axis towards the ``y`` axis, is
+
+.. math::
+
+    \\alpha = \\tfrac12 \\operatorname{atan2}(2 \\mu_{11}, \\mu_{20} - \\mu_{02})
+    \\in (-\\pi/2, \\pi/2],
+
+defined modulo ``pi`` (a rectangle turned half a turn looks the same) and undefined when
+``mu20 = mu02`` and ``mu11 = 0`` (a square, a disc). ``unwrap_half_turn`` picks the
+representative nearest a reference, which makes it continuous along a motion.
+
 ``image_moments`` measures the same quantities on a grey-level image with ``cv2.moments``, which
 treats pixel ``(i, j)`` as a point mass ``I(i, j)`` at ``(u, v) = (i, j)``. A uniformly covered
 pixel square has second moment ``u^2 + 1/12`` rather than ``u^2``; the Sheppard correction
@@ -48,7 +73,14 @@ import numpy as np
 
 from reactionless.errors import VisionError
 
-__all__ = ["Moments", "polygon_moments", "image_moments"]
+__all__ = [
+    "Moments",
+    "polygon_moments",
+    "image_moments",
+    "raw_moments_3",
+    "orientation",
+    "unwrap_half_turn",
+]
 
 
 @dataclass(frozen=True)
@@ -263,3 +295,61 @@ def image_moments(
         m11=m["m11"] * s,
         m02=m["m02"] * s + corr,
     )
+
+
+def raw_moments_3(points: list[list[float]]) -> np.ndarray:
+    """Raw moments up to order 3 of a simple polygon about the origin, by Green's theorem.
+
+    Args:
+        points: the ``k >= 3`` vertices ``[x, y]`` in boundary order (either orientation), plain
+            floats (the per-call cost matters in the planner's inner loop; numpy's overhead
+            would dominate for four vertices).
+
+    Returns:
+        (4, 4) array ``m[i, j] = m_ij`` for ``i + j <= 3`` (zero above), in the units of the
+        coordinates; the region's moments (negated sums when the vertices run clockwise).
+    """
+    s00 = s10 = s01 = s20 = s11 = s02 = s30 = s21 = s12 = s03 = 0.0
+    xp, yp = points[-1]
+    for xq, yq in points:
+        c = xp * yq - xq * yp
+        xx, yy = xp * xq, yp * yq
+        s00 += c
+        s10 += (xp + xq) * c
+        s01 += (yp + yq) * c
+        s20 += (xp * xp + xx + xq * xq) * c
+        s02 += (yp * yp + yy + yq * yq) * c
+        s11 += (xp * (yq + 2.0 * yp) + xq * (2.0 * yq + yp)) * c
+        s30 += (xp + xq) * (xp * xp + xq * xq) * c
+        s03 += (yp + yq) * (yp * yp + yq * yq) * c
+        s21 += (xp * xp * (3.0 * yp + yq) + 2.0 * xx * (yp + yq) + xq * xq * (yp + 3.0 * yq)) * c
+        s12 += (yp * yp * (3.0 * xp + xq) + 2.0 * yy * (xp + xq) + yq * yq * (xp + 3.0 * xq)) * c
+        xp, yp = xq, yq
+    sign = -1.0 if s00 < 0.0 else 1.0
+    m = np.zeros((4, 4))
+    m[0, 0] = sign * s00 / 2.0
+    m[1, 0], m[0, 1] = sign * s10 / 6.0, sign * s01 / 6.0
+    m[2, 0], m[1, 1], m[0, 2] = sign * s20 / 12.0, sign * s11 / 24.0, sign * s02 / 12.0
+    m[3, 0], m[2, 1] = sign * s30 / 20.0, sign * s21 / 60.0
+    m[1, 2], m[0, 3] = sign * s12 / 60.0, sign * s03 / 20.0
+    return m
+
+
+def orientation(mu20: float, mu11: float, mu02: float) -> float:
+    """Orientation ``alpha = atan2(2 mu11, mu20 - mu02) / 2`` [rad] in ``(-pi/2, pi/2]`` of a
+    region with centred moments ``mu20, mu11, mu02`` (Chaumette 2004): the angle of its major
+    principal axis from the ``x`` axis towards ``y`` (in the image: from right towards down).
+    NaN for a region without a principal axis (``mu20 = mu02``, ``mu11 = 0``)."""
+    num, den = 2.0 * mu11, mu20 - mu02
+    if num == 0.0 and den == 0.0:
+        return math.nan
+    return 0.5 * math.atan2(num, den)
+
+
+def unwrap_half_turn(alpha: float, reference: float | None) -> float:
+    """The representative ``alpha + k pi`` nearest ``reference`` [rad] (``alpha`` itself when
+    ``reference`` is ``None`` or not finite): an orientation made continuous along a motion by
+    carrying the previous value as the reference."""
+    if reference is None or not math.isfinite(reference) or not math.isfinite(alpha):
+        return alpha
+    return alpha + math.pi * round((reference - alpha) / math.pi)
