@@ -1,0 +1,168 @@
+"""Per-camera feature sets and the orientation feature through the whole stack: the J1 chain
+with mixed specs, the null-space bound, the sampler, servoing through the +-pi/2 ambiguity of
+alpha, and plan files that rebuild the exact system."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from conftest import random_configuration
+from reactionless.errors import ModelError, PlanFileError
+from reactionless.planfile import PlanFile, read_plan, write_plan
+from reactionless.planner import FeatureSampler
+from reactionless.planner.direct import DirectServo
+from reactionless.scenario import load_scenario
+from reactionless.servo import CameraMount, EyeInHandSystem
+from reactionless.verify import verify_plan
+from reactionless.vision import FeatureSpec, PlanarTarget
+from test_chain import system_seeing_targets
+
+MIXED = [FeatureSpec(orientation=True), FeatureSpec(2, orientation=True)]  # 4 + 6 = 10 features
+
+
+def test_measured_feature_change_matches_J1_with_mixed_specs(robot):
+    """The chain test of test_chain.py with a different feature list per camera, alpha in both."""
+    rng = np.random.default_rng(23)
+    worst = 0.0
+    for _ in range(10):
+        q = random_configuration(robot, rng)
+        system = system_seeing_targets(robot, q, rng, MIXED)
+        assert system.m == 10 and [s.stop - s.start for s in system.camera_slices()] == [4, 6]
+        st = system.evaluate(q)
+        assert st.visible
+        td = rng.normal(size=14) * 0.05
+        v = st.robot.velocity(td)
+        h = 1e-5
+        fp = system.features(robot.integrate(q, v, h), st.features)
+        fm = system.features(robot.integrate(q, v, -h), st.features)
+        pred = st.J1 @ td
+        scale = np.abs(st.J1).max(axis=1) * np.linalg.norm(td)
+        worst = max(worst, float((np.abs((fp - fm) / (2 * h) - pred) / scale).max()))
+    assert worst < 1e-6, worst
+
+
+def test_feature_count_is_bounded_by_the_reactionless_null_space(robot):
+    rng = np.random.default_rng(3)
+    q = robot.home()
+    full = FeatureSpec(0, orientation=True)
+    with pytest.raises(ModelError, match=r"^12 features exceed the 11 dimensions .*14 joints - 3"):
+        system_seeing_targets(robot, q, rng, [full, full])
+    assert system_seeing_targets(robot, q, rng, [full, FeatureSpec(0)]).m == 11  # at the bound
+
+
+def test_one_spec_for_all_cameras_still_works(robot):
+    rng = np.random.default_rng(4)
+    q = robot.home()
+    shared = system_seeing_targets(robot, q, np.random.default_rng(4), FeatureSpec(1))
+    listed = system_seeing_targets(robot, q, rng, [FeatureSpec(1)] * 2)
+    assert shared.specs == listed.specs and shared.feature_names == listed.feature_names
+    assert shared.spec == FeatureSpec(1) and shared.per_camera == 5
+    with pytest.raises(ModelError, match="one FeatureSpec per camera"):
+        EyeInHandSystem(robot, shared.mounts, [FeatureSpec()])
+
+
+def test_sampler_spans_alpha_and_turns_the_corner_with_it():
+    """alpha uniform between start and goal (padded); the corner's direction turns with alpha,
+    so a sample at the goal's alpha puts the corner in the goal's direction."""
+    sc = load_scenario("symmetric")
+    system = EyeInHandSystem(sc.robot, sc.mounts, [FeatureSpec(0, True), FeatureSpec()])
+    st = system.evaluate(sc.q_init)
+    s_d = st.features.copy()
+    s_d[3] += 0.8  # camera 1's goal turned by 0.8 rad: its corner too
+    off = st.features[4:6] - st.features[:2]
+    c, s = math.cos(0.8), math.sin(0.8)
+    s_d[4:6] = s_d[:2] + np.array([c * off[0] - s * off[1], s * off[0] + c * off[1]])
+    sampler = FeatureSampler(
+        [m.camera for m in sc.mounts],
+        list(st.observations),
+        [s_d[sl] for sl in system.camera_slices()],
+    )
+    rng = np.random.default_rng(0)
+    samples = np.array([sampler.sample(rng) for _ in range(2000)])
+    a0 = st.features[3]
+    assert samples[:, 3].min() >= a0 - 0.1 and samples[:, 3].max() <= a0 + 0.8 + 0.1
+    assert samples[:, 3].max() - samples[:, 3].min() > 0.8
+    phi = np.arctan2(samples[:, 5] - samples[:, 1], samples[:, 4] - samples[:, 0])
+    turn = np.angle(np.exp(1j * (phi - math.atan2(off[1], off[0]) - (samples[:, 3] - a0))))
+    assert np.abs(turn).max() <= np.deg2rad(5.0) + 1e-9  # only the padding beyond the rotation
+
+
+def rolled_system(roll_deg: float = 85.0) -> tuple[EyeInHandSystem, np.ndarray, np.ndarray]:
+    """The symmetric scenario's robot with camera 1's plate turned in its plane so that alpha
+    starts at -85 deg, and a goal 0.3 rad further on camera 1's roll joint (alpha crosses
+    -90 deg on the way)."""
+    sc = load_scenario("symmetric")
+    m0 = sc.mounts[0]
+    ang = np.deg2rad(roll_deg)
+    target = PlanarTarget.rectangle(
+        m0.target.corners.mean(axis=0), [-1.0, 0.0, 0.0], 0.6, 0.4, up=[0, np.sin(ang), np.cos(ang)]
+    )
+    mounts = (CameraMount(m0.name, m0.frame, m0.camera, target), sc.mounts[1])
+    system = EyeInHandSystem(sc.robot, mounts, [FeatureSpec(orientation=True)] * 2)
+    st = system.evaluate(sc.q_init)
+    q_d = sc.q_init.copy()
+    q_d[7 + 6] += 0.3
+    return system, sc.q_init, system.features(q_d, st.features)
+
+
+def test_servo_through_the_half_turn_ambiguity_of_alpha():
+    """The direct servo rolls camera 1 through alpha = -pi/2: alpha stays continuous and the
+    servo converges (with alpha wrapped back into (-pi/2, pi/2] at the crossing, the error jumps
+    by pi and the servo turns back and fails)."""
+    system, q0, s_d = rolled_system()
+    a0 = system.evaluate(q0).features[3]
+    assert a0 > -math.pi / 2 > s_d[3]  # the goal lies beyond the crossing
+    res = DirectServo(system, time_limit=30.0).run(q0, s_d)
+    assert res.success, res.outcome.reason
+    alpha = res.trajectory.features[:, 3]
+    assert np.abs(np.diff(alpha)).max() < 0.05
+    assert alpha[-1] == pytest.approx(s_d[3], abs=1e-3)
+
+
+def test_plan_file_rebuilds_the_per_camera_system(tmp_path):
+    """meta.cameras[i].features (and corner) written; verify rebuilds the same system; a file
+    without the key (older format) means the same from its feature names; a list that
+    contradicts the names is refused."""
+    system, q0, s_d = rolled_system()
+    system = EyeInHandSystem(
+        system.robot, system.mounts, [FeatureSpec(orientation=True), FeatureSpec(1)]
+    )
+    st = system.evaluate(q0)
+    q_d = q0.copy()
+    q_d[7 + 6] += 0.2
+    s_d = system.features(q_d, st.features)
+    res = DirectServo(system, time_limit=30.0).run(q0, s_d)
+    assert res.success, res.outcome.reason
+    path = write_plan(
+        tmp_path / "p.npz", res, system.robot, system.mounts, DirectServo(system).options
+    )
+    pf = read_plan(path)
+    cams = pf.meta["cameras"]
+    assert [c["features"] for c in cams] == [
+        ["centroid", "area", "orientation"],
+        ["centroid", "area", "corner"],
+    ]
+    assert "corner" not in cams[0] and cams[1]["corner"] == 1
+    assert pf.feature_specs() == list(system.specs)
+    verdict = verify_plan(pf)
+    assert verdict.passed, [c for c in verdict.checks if not c.passed]
+    old = {
+        **pf.meta,
+        "cameras": [{k: v for k, v in c.items() if k not in ("features", "corner")} for c in cams],
+    }
+    assert PlanFile(pf.path, pf.arrays, old).feature_specs() == list(system.specs)
+    # a contradicting list is refused on reading
+    import zipfile
+
+    bad = dict(pf.meta)
+    bad["cameras"] = [dict(cams[0], features=["centroid", "area"]), cams[1]]
+    arrays = dict(np.load(path))
+    arrays["meta"] = np.array(json.dumps(bad))
+    np.savez(tmp_path / "bad.npz", **arrays)
+    assert zipfile.is_zipfile(tmp_path / "bad.npz")
+    with pytest.raises(PlanFileError, match=r"meta\.cameras\[0\]\.features: expected the features"):
+        read_plan(tmp_path / "bad.npz")
