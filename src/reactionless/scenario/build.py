@@ -33,7 +33,8 @@ class Scenario:
         source: where it came from (file path or ``builtin:<name>``).
         robot: the free-floating robot, camera frames in camera order.
         mounts: the cameras with their targets.
-        spec: feature choice (6 or 10 features in all).
+        specs: each camera's features (``[[cameras]] features``, or its share of
+            ``[features] count``).
         q_init: initial configuration (Pinocchio form), at rest.
         desired_theta: desired joint angles [rad] when the desired image is given that way.
         desired_features: the desired feature vector ``s_d`` [px, px^2].
@@ -47,7 +48,7 @@ class Scenario:
     source: str
     robot: FreeFloatingRobot
     mounts: tuple[CameraMount, ...]
-    spec: FeatureSpec
+    specs: tuple[FeatureSpec, ...]
     q_init: np.ndarray
     desired_theta: np.ndarray | None
     desired_features: np.ndarray
@@ -56,11 +57,16 @@ class Scenario:
     data: dict[str, Any] = field(repr=False)
 
     @property
+    def spec(self) -> FeatureSpec:
+        """The first camera's features (every camera's in a file with one ``count``)."""
+        return self.specs[0]
+
+    @property
     def n_features(self) -> int:
-        return self.spec.size * len(self.mounts)
+        return sum(sp.size for sp in self.specs)
 
     def system(self) -> EyeInHandSystem:
-        return EyeInHandSystem(self.robot, self.mounts, self.spec, self.law)
+        return EyeInHandSystem(self.robot, self.mounts, self.specs, self.law)
 
 
 def build(data: dict, where: str, folder: Path | None, features: int | None) -> Scenario:
@@ -75,11 +81,10 @@ def build(data: dict, where: str, folder: Path | None, features: int | None) -> 
     cams, frames = camera_tables(c, data["cameras"])
     robot, robot_label = robot_section(c, data["robot"], frames, folder)
     mounts = cameras_section(c, cams, frames)
-    specs = camera_features(c, data.get("features", {}), cams, mounts, features)
-    spec = specs[0]  # one spec for all cameras, until per-camera feature lists exist
+    specs = camera_features(c, data.get("features", {}), cams, mounts, features, robot.n_joints)
     law = law_section(c, data.get("law", {}))
     options = planner_section(c, data.get("planner", {}))
-    system = EyeInHandSystem(robot, mounts, spec, law)
+    system = EyeInHandSystem(robot, mounts, specs, law)
     q_init = initial_section(c, data["initial"], robot, robot_label, system, options)
     desired_theta, s_d = desired_section(c, data["desired"], robot, robot_label, system, q_init)
     return Scenario(
@@ -89,7 +94,7 @@ def build(data: dict, where: str, folder: Path | None, features: int | None) -> 
         source=where,
         robot=robot,
         mounts=mounts,
-        spec=spec,
+        specs=specs,
         q_init=q_init,
         desired_theta=desired_theta,
         desired_features=s_d,

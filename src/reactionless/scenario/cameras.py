@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -9,7 +10,7 @@ import numpy as np
 from reactionless.errors import ReactionlessError, ScenarioError, one_line
 from reactionless.scenario.fields import CAMERA_KEYS, FEATURE_KEYS, TARGET_KEYS, Fields, show
 from reactionless.servo import CameraMount
-from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget
+from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget, polygon_moments
 
 
 def camera_tables(c: Fields, cams: Any) -> tuple[list[dict], list[str]]:
@@ -66,35 +67,100 @@ def camera_features(
     cams: list[dict],
     mounts: tuple[CameraMount, ...],
     count: int | None = None,
+    n_joints: int | None = None,
 ) -> tuple[FeatureSpec, ...]:
     """The feature spec of each camera, in camera order.
 
-    ``table`` is the scenario's ``[features]`` (``count`` 6 or 10 in all, split evenly over the
-    cameras into 3 ``[xg, yg, a]`` or 5 with corner ``corner`` of the target); ``count`` (the
-    command line's ``--features``) overrides the file's. ``cams`` are the ``[[cameras]]`` tables
-    and ``mounts`` the cameras built from them (their targets bound the corner index).
+    - A camera's own list, ``features = ["centroid", "area"(, "orientation")(, "corner")]`` in
+      its ``[[cameras]]`` table (with ``corner = i``, default ``[features].corner`` or 0), sets
+      its features; it overrides ``[features].count``.
+    - A camera without a list gets its share of ``[features].count`` (6 or 10 in all, split
+      evenly into 3 ``[xg, yg, a]`` or 5 with corner ``[features].corner``), as in files written
+      before per-camera lists existed; without ``count`` either, ``["centroid", "area"]``.
+    - ``count`` (the command line's ``--features``, 6 or 10) overrides the file: every camera
+      gets its share of it, lists or not.
+
+    The total must fit the reactionless null space, ``n_joints - 3`` (when ``n_joints`` is
+    given). ``cams`` are the ``[[cameras]]`` tables and ``mounts`` the cameras built from them
+    (their targets bound the corner index; an orientation needs a target with a principal axis).
     """
     ft = c.table(table, "features", FEATURE_KEYS)
-    if count is None:
-        count = ft.get("count", 6)
+    default_corner = c.integer(ft.get("corner", 0), "features.corner", 0)
+    override = count is not None  # --features: every camera its share, lists or not
+    listed = not override and any("features" in cam for cam in cams)
+    if count is None and "count" in ft:
+        count = ft["count"]
         if isinstance(count, bool) or not isinstance(count, int) or count not in (6, 10):
             raise c.fail("features.count", f"expected 6 or 10, got {show(count)}")
-    per_cam, rem = divmod(int(count), len(cams))
-    if rem or per_cam not in (3, 5):
-        raise c.fail(
-            "features.count",
-            f"{count} features do not split into 3 or 5 per camera over {len(cams)} camera(s)",
-        )
-    corner = c.integer(ft.get("corner", 0), "features.corner", 0)
-    spec = FeatureSpec(None if per_cam == 3 else corner)
-    for i, m in enumerate(mounts):
+    share: FeatureSpec | None = FeatureSpec()
+    if count is not None:
+        per_cam, rem = divmod(int(count), len(cams))
+        share = FeatureSpec(None if per_cam == 3 else default_corner) if per_cam in (3, 5) else None
+        if (rem or share is None) and not (listed and all("features" in cam for cam in cams)):
+            raise c.fail(
+                "features.count",
+                f"{count} features do not split into 3 or 5 per camera over {len(cams)} "
+                "camera(s)",
+            )
+    specs = []
+    for i, (cam, m) in enumerate(zip(cams, mounts, strict=True)):
+        key = f"cameras[{i}]"
+        if listed and "features" in cam:
+            kinds = cam["features"]
+            if not isinstance(kinds, list):
+                raise c.fail(f"{key}.features", f"expected a list of strings, got {show(kinds)}")
+            corner = (
+                c.integer(cam["corner"], f"{key}.corner", 0)
+                if "corner" in cam
+                else (default_corner if "corner" in kinds else None)
+            )
+            try:
+                spec = FeatureSpec.from_kinds(kinds, corner)
+            except ReactionlessError as exc:
+                raise c.fail(f"{key}.features", one_line(exc)) from exc
+            corner_key = f"{key}.corner" if "corner" in cam else "features.corner"
+        else:
+            assert share is not None
+            spec = share
+            if "corner" in cam and not override:
+                raise c.fail(
+                    f"{key}.corner",
+                    "give it with the camera's own features list, one that has 'corner'",
+                )
+            corner_key = "features.corner"
         if spec.corner is not None and spec.corner >= m.target.n_corners:
             raise c.fail(
-                "features.corner",
-                f"expected an index below {m.target.n_corners} (cameras[{i}].target has "
+                corner_key,
+                f"expected an index below {m.target.n_corners} ({key}.target has "
                 f"{m.target.n_corners} corners), got {spec.corner}",
             )
-    return tuple(spec for _ in mounts)
+        if spec.orientation and _isotropic(m.target):
+            raise c.fail(
+                f"{key}.features",
+                "'orientation' needs a target with a principal axis; this target's second "
+                "moments are equal in every direction (a square or a regular polygon)",
+            )
+        specs.append(spec)
+    total = sum(sp.size for sp in specs)
+    if n_joints is not None and total > n_joints - 3:
+        sizes = " + ".join(str(sp.size) for sp in specs)
+        raise c.fail(
+            "cameras" if listed else "features.count",
+            f"{total} features in all ({sizes}) exceed the {n_joints - 3} dimensions of the "
+            f"reactionless null space ({n_joints} joints - 3)",
+        )
+    return tuple(specs)
+
+
+def _isotropic(target: PlanarTarget, rtol: float = 1e-6) -> bool:
+    """Whether the target polygon's in-plane second moments are the same in every direction
+    (its image then has no orientation when seen face-on)."""
+    P = target.corners - target.corners.mean(axis=0)
+    e1 = P[int(np.argmax(np.linalg.norm(P, axis=1)))]
+    e1 = e1 / np.linalg.norm(e1)
+    e2 = np.cross(target.normal, e1)
+    m = polygon_moments(np.column_stack([P @ e1, P @ e2]))
+    return bool(math.hypot(m.mu20 - m.mu02, 2.0 * m.mu11) <= rtol * (m.mu20 + m.mu02))
 
 
 def target_table(c: Fields, t: Any, key: str) -> PlanarTarget:

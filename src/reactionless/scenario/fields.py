@@ -28,7 +28,19 @@ TOP_KEYS = (
 )
 ROBOT_KEYS = ("builtin", "urdf")
 FEATURE_KEYS = ("count", "corner")
-CAMERA_KEYS = ("name", "frame", "fx", "fy", "cx", "cy", "width", "height", "target")
+CAMERA_KEYS = (
+    "name",
+    "frame",
+    "fx",
+    "fy",
+    "cx",
+    "cy",
+    "width",
+    "height",
+    "target",
+    "features",
+    "corner",
+)
 TARGET_KEYS = ("corners", "center", "normal", "width", "height", "up")
 INITIAL_KEYS = ("joint_positions", "base_position", "base_quaternion")
 DESIRED_KEYS = ("joint_positions", "features")

@@ -102,7 +102,8 @@ def desired_section(
         obs = system.observe(robot.camera_poses(q_d))
         for i, (m, o) in enumerate(zip(system.mounts, obs, strict=True)):
             _view_error(c, key, i, m, o, 0.0, "at the desired configuration")
-        return desired_theta, system.features(q_d)
+        # each orientation the representative nearest the start's (the shorter roll)
+        return desired_theta, system.features(q_d, system.features(q_init))
     fnames = ", ".join(system.feature_names)
     s_d = c.vector(
         dt_["features"], "desired.features", system.m, f" for {system.m} features ({fnames})"
@@ -114,33 +115,36 @@ def desired_section(
 def _desired_image_error(c: Fields, system: EyeInHandSystem, s_d: np.ndarray) -> None:
     """Raise when a camera's desired centroid or corner is outside its image, or its area is not
     in (0, image area]."""
-    per = system.per_camera
-    for i, (m, sl) in enumerate(zip(system.mounts, system.camera_slices(), strict=True)):
+    for i, (m, sl, sp) in enumerate(
+        zip(system.mounts, system.camera_slices(), system.specs, strict=True)
+    ):
         xg, yg, a = s_d[sl][:3]
+        o = sl.start
         cam = m.camera
         who = f"camera {m.name!r} (cameras[{i}])"
         if not cam.contains(np.array([[xg, yg]]))[0]:
             raise c.fail(
-                f"desired.features[{i * per}:{i * per + 2}]",
+                f"desired.features[{o}:{o + 2}]",
                 f"{who}: centroid ({xg:g}, {yg:g}) px outside the {cam.width} x {cam.height} "
                 "image",
             )
         if not a > 0:
             raise c.fail(
-                f"desired.features[{i * per + 2}]",
+                f"desired.features[{o + 2}]",
                 f"{who}: expected an area > 0 px^2, got {a:g}",
             )
         if a > cam.width * cam.height:
             raise c.fail(
-                f"desired.features[{i * per + 2}]",
+                f"desired.features[{o + 2}]",
                 f"{who}: area {a:g} px^2 larger than the {cam.width} x {cam.height} image",
             )
-        if per == 5:
-            x, y = s_d[sl][3:5]
+        ic = sp.corner_index
+        if ic is not None:
+            x, y = s_d[sl][ic : ic + 2]
             if not cam.contains(np.array([[x, y]]))[0]:
                 raise c.fail(
-                    f"desired.features[{i * per + 3}:{i * per + 5}]",
-                    f"{who}: corner {system.spec.corner} at ({x:g}, {y:g}) px outside the "
+                    f"desired.features[{o + ic}:{o + ic + 2}]",
+                    f"{who}: corner {sp.corner} at ({x:g}, {y:g}) px outside the "
                     f"{cam.width} x {cam.height} image",
                 )
 
