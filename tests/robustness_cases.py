@@ -578,6 +578,62 @@ CASES: list[Case] = [
         lambda folder: scenario_edit(("corner = 0", "corner = 4"))(folder) + ["--features", "10"],
     ),
     Case(
+        "feature-bound",
+        S,
+        'both `[[cameras]]` get `features = ["centroid", "area", "orientation", "corner"]` '
+        "(6 + 6 features; the built-in robot has 14 joints)",
+        E + "bad.toml: cameras: 12 features in all (6 + 6) exceed the 11 dimensions of the "
+        "reactionless null space (14 joints - 3)",
+        scenario_edit(
+            *[
+                (
+                    f'frame = "arm{k}_camera"',
+                    f'frame = "arm{k}_camera"\n'
+                    'features = ["centroid", "area", "orientation", "corner"]',
+                )
+                for k in (1, 2)
+            ]
+        ),
+    ),
+    Case(
+        "feature-list",
+        S,
+        'camera 1 gets `features = ["centroid", "orientation"]` (no area)',
+        E + "bad.toml: cameras[0].features: feature list ['centroid', 'orientation'] is not one "
+        'of ["centroid", "area"] | ["centroid", "area", "corner"] | ["centroid", "area", '
+        '"orientation"] | ["centroid", "area", "orientation", "corner"]',
+        scenario_edit(
+            (
+                'frame = "arm1_camera"',
+                'frame = "arm1_camera"\nfeatures = ["centroid", "orientation"]',
+            )
+        ),
+    ),
+    Case(
+        "feature-camera-corner",
+        S,
+        "camera 1 gets `corner = 2` without a features list of its own",
+        E + "bad.toml: cameras[0].corner: give it with the camera's own features list, one "
+        "that has 'corner'",
+        scenario_edit(('frame = "arm1_camera"', 'frame = "arm1_camera"\ncorner = 2')),
+    ),
+    Case(
+        "feature-orientation-square",
+        S,
+        'camera 1 gets `features = ["centroid", "area", "orientation"]` and a square target '
+        "(`width = 0.6, height = 0.6`)",
+        E + "bad.toml: cameras[0].features: 'orientation' needs a target with a principal axis; "
+        "this target's second moments are equal in every direction (a square or a regular "
+        "polygon)",
+        scenario_edit(
+            (
+                'frame = "arm1_camera"',
+                'frame = "arm1_camera"\nfeatures = ["centroid", "area", "orientation"]',
+            ),
+            ("width = 0.6, height = 0.4", "width = 0.6, height = 0.6"),
+        ),
+    ),
+    Case(
         "feature-count-cli",
         C,
         "`plan --features 8`",

@@ -166,3 +166,66 @@ def test_plan_file_rebuilds_the_per_camera_system(tmp_path):
     assert zipfile.is_zipfile(tmp_path / "bad.npz")
     with pytest.raises(PlanFileError, match=r"meta\.cameras\[0\]\.features: expected the features"):
         read_plan(tmp_path / "bad.npz")
+
+
+def edited_symmetric(*edits: tuple[str, str]) -> dict:
+    import tomllib
+
+    from reactionless.scenario import scenario_text
+
+    text = scenario_text("symmetric")[0]
+    for old, new in edits:
+        assert old in text
+        text = text.replace(old, new, 1)
+    return tomllib.loads(text)
+
+
+def test_scenario_per_camera_lists_override_the_count():
+    from reactionless.scenario import scenario_from_dict
+
+    cam1 = 'frame = "arm1_camera"'
+    data = edited_symmetric(
+        (cam1, cam1 + '\nfeatures = ["centroid", "area", "orientation", "corner"]\ncorner = 2')
+    )
+    sc = scenario_from_dict(data)
+    assert sc.specs == (FeatureSpec(2, orientation=True), FeatureSpec())  # cam2: its share of 6
+    assert sc.n_features == 9 and sc.desired_features.shape == (9,)
+    assert sc.system().feature_names[3:6] == ("cam1.alpha", "cam1.p2.x", "cam1.p2.y")
+    # --features keeps today's meaning: every camera its share, lists or not
+    assert scenario_from_dict(data, features=10).specs == (FeatureSpec(0), FeatureSpec(0))
+    # the corner of a list defaults to [features] corner
+    data = edited_symmetric(
+        ("corner = 0", "corner = 3"), (cam1, cam1 + '\nfeatures = ["centroid", "area", "corner"]')
+    )
+    assert scenario_from_dict(data).specs == (FeatureSpec(3), FeatureSpec())
+    # without [features] count every camera without a list has centroid and area
+    data = edited_symmetric(("count = 6", ""), (cam1, cam1 + '\nfeatures = ["centroid", "area"]'))
+    assert scenario_from_dict(data).specs == (FeatureSpec(), FeatureSpec())
+
+
+def test_old_format_files_mean_what_they_meant():
+    for count, spec in ((6, FeatureSpec()), (10, FeatureSpec(0))):
+        sc = load_scenario("symmetric", features=count)
+        assert sc.specs == (spec, spec) and sc.spec == spec and sc.n_features == count
+
+
+def test_roll_with_translation_is_observed_and_servoed():
+    """examples/roll-translation.toml: camera 1's goal rolled 0.5 rad with a translation. alpha
+    sees the roll; the planner reaches the goal (seed 0) and the plan verifies."""
+    from pathlib import Path
+
+    from reactionless.planner import ImageSpaceRRT
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "roll-translation.toml"
+    sc = load_scenario(str(path))
+    assert sc.specs == (FeatureSpec(orientation=True),) * 2
+    s0 = sc.system().evaluate(sc.q_init).features
+    assert sc.desired_features[3] - s0[3] == pytest.approx(-0.5, abs=0.05)  # the image turns
+    assert np.hypot(*(sc.desired_features[:2] - s0[:2])) > 50.0  # and moves [px]
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.success, res.outcome.reason
+    pf = PlanFile.from_result(res, sc.robot, sc.mounts, sc.options)
+    verdict = verify_plan(pf)
+    assert verdict.passed, [c for c in verdict.checks if not c.passed]
+    err = (res.trajectory.features[-1] - sc.desired_features) * res.feature_scale
+    assert abs(err[3]) < 1.0  # alpha within one scaled unit (~1 px of image motion)
