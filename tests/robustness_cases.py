@@ -278,7 +278,7 @@ CASES: list[Case] = [
         S,
         "`zoom = 2` added to the first `[[cameras]]` (nothing close)",
         E + "bad.toml: cameras[0].zoom: unknown key; expected one of name, frame, fx, fy, cx, "
-        "cy, width, height, target",
+        "cy, width, height, target, features, corner",
         scenario_edit(("fx = 800.0", "zoom = 2\nfx = 800.0")),
     ),
     Case(
