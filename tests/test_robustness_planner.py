@@ -99,8 +99,8 @@ class Flaky:
     def __getattr__(self, name):
         return getattr(self._system, name)
 
-    def evaluate(self, q):
-        st = self._system.evaluate(q)
+    def evaluate(self, q, reference=None):
+        st = self._system.evaluate(q, reference)
         self.calls += 1
         if self.calls > 1 and self.calls % self.every == 0:
             if self.mode == "raise":
