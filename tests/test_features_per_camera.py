@@ -229,3 +229,22 @@ def test_roll_with_translation_is_observed_and_servoed():
     assert verdict.passed, [c for c in verdict.checks if not c.passed]
     err = (res.trajectory.features[-1] - sc.desired_features) * res.feature_scale
     assert abs(err[3]) < 1.0  # alpha within one scaled unit (~1 px of image motion)
+
+
+def test_desired_alpha_from_joint_angles_is_the_shorter_turn():
+    """Camera 1's plate turned so that alpha starts at -85 deg; the desired roll of 0.3 rad
+    takes it past -90 deg: s_d holds -102 deg (the turn the joints make), not the wrapped +78."""
+    from reactionless.scenario import scenario_from_dict
+
+    cam1 = 'frame = "arm1_camera"'
+    a = np.deg2rad(85.0)
+    data = edited_symmetric(
+        (cam1, cam1 + '\nfeatures = ["centroid", "area", "orientation"]'),
+        ("up = [0.0, 0.0, 1.0]", f"up = [0.0, {float(np.sin(a))!r}, {float(np.cos(a))!r}]"),
+        ("0.563598775598, 0.03, -0.03", "0.563598775598, 0.33, -0.03"),
+    )
+    sc = scenario_from_dict(data)
+    a0 = sc.system().evaluate(sc.q_init).features[3]
+    assert a0 == pytest.approx(-a, abs=1e-6)
+    assert sc.desired_features[3] < -math.pi / 2
+    assert sc.desired_features[3] - a0 == pytest.approx(-0.3, abs=0.1)

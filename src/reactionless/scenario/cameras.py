@@ -67,7 +67,7 @@ def camera_features(
     cams: list[dict],
     mounts: tuple[CameraMount, ...],
     count: int | None = None,
-    n_joints: int | None = None,
+    capacity: int | None = None,
 ) -> tuple[FeatureSpec, ...]:
     """The feature spec of each camera, in camera order.
 
@@ -80,9 +80,10 @@ def camera_features(
     - ``count`` (the command line's ``--features``, 6 or 10) overrides the file: every camera
       gets its share of it, lists or not.
 
-    The total must fit the reactionless null space, ``n_joints - 3`` (when ``n_joints`` is
-    given). ``cams`` are the ``[[cameras]]`` tables and ``mounts`` the cameras built from them
-    (their targets bound the corner index; an orientation needs a target with a principal axis).
+    The total must fit the reactionless null space, ``capacity`` features
+    (:meth:`EyeInHandSystem.feature_capacity`, when given). ``cams`` are the ``[[cameras]]``
+    tables and ``mounts`` the cameras built from them (their targets bound the corner index; an
+    orientation needs a target with a principal axis).
     """
     ft = c.table(table, "features", FEATURE_KEYS)
     default_corner = c.integer(ft.get("corner", 0), "features.corner", 0)
@@ -142,12 +143,12 @@ def camera_features(
             )
         specs.append(spec)
     total = sum(sp.size for sp in specs)
-    if n_joints is not None and total > n_joints - 3:
+    if capacity is not None and total > capacity:
         sizes = " + ".join(str(sp.size) for sp in specs)
         raise c.fail(
             "cameras" if listed else "features.count",
-            f"{total} features in all ({sizes}) exceed the {n_joints - 3} dimensions of the "
-            f"reactionless null space ({n_joints} joints - 3)",
+            f"{total} features in all ({sizes}) exceed the {capacity} dimensions of the "
+            f"reactionless null space ({capacity + 3} joints - 3)",
         )
     return tuple(specs)
 

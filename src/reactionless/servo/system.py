@@ -151,7 +151,7 @@ class EyeInHandSystem:
             n for m, sp in zip(self.mounts, specs, strict=True) for n in sp.names(m.name)
         )
         self.m = len(self.feature_names)
-        bound = robot.n_joints - 3
+        bound = self.feature_capacity(robot)
         if self.m > bound:
             raise ModelError(
                 f"{self.m} features exceed the {bound} dimensions of the reactionless null "
@@ -162,6 +162,12 @@ class EyeInHandSystem:
             None if sp.alpha_index is None else sl.start + sp.alpha_index
             for sp, sl in zip(specs, self._slices, strict=True)
         ]
+
+    @staticmethod
+    def feature_capacity(robot: FreeFloatingRobot) -> int:
+        """Most features the reactionless law can realise on ``robot``: the dimension of the
+        reactionless null space, ``n_joints - 3`` (the module docstring)."""
+        return robot.n_joints - 3
 
     @property
     def spec(self) -> FeatureSpec:
