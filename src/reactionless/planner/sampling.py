@@ -65,9 +65,7 @@ class FeatureSampler:
                 off_i = obs.values[ic : ic + 2] - obs.values[:2]
                 off_d = s_d[ic : ic + 2] - s_d[:2]
                 phi_i = float(np.arctan2(off_i[1], off_i[0]))
-                dphi = float(
-                    np.angle(np.exp(1j * (np.arctan2(off_d[1], off_d[0]) - phi_i - dal)))
-                )
+                dphi = float(np.angle(np.exp(1j * (np.arctan2(off_d[1], off_d[0]) - phi_i - dal))))
                 rho_i = float(np.hypot(*off_i) / np.sqrt(a_i))
                 rho_d = float(np.hypot(*off_d) / np.sqrt(a_d))
                 if ia is not None:  # the residual direction, turned by (alpha - alpha_i)

@@ -100,8 +100,7 @@ def camera_features(
         if (rem or share is None) and not (listed and all("features" in cam for cam in cams)):
             raise c.fail(
                 "features.count",
-                f"{count} features do not split into 3 or 5 per camera over {len(cams)} "
-                "camera(s)",
+                f"{count} features do not split into 3 or 5 per camera over {len(cams)} camera(s)",
             )
     specs = []
     for i, (cam, m) in enumerate(zip(cams, mounts, strict=True)):
