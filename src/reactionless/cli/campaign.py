@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
-from reactionless.cli.common import Stop
+from reactionless.cli.common import Stop, show_progress
+from reactionless.cli.reproduce import run_bar
 
 
 def register(sub) -> None:
@@ -36,7 +40,54 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from reactionless.campaign import cli_main
+    from reactionless.campaign import load_spec, run_campaign, summary_table
+    from reactionless.errors import CampaignError
 
+    if args.scheduler and args.workers is not None:
+        raise CampaignError(
+            "--workers and --scheduler exclude each other (the cluster has its own)"
+        )
+    spec = load_spec(args.spec)
+    out = args.out or f"{Path(args.spec).stem}.csv"
+    bar, progress = run_bar(show_progress(args), len(spec.runs))
     with Stop() as stop:
-        return cli_main(args, should_stop=stop)
+        try:
+            report = run_campaign(
+                spec,
+                out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                backend=args.backend,
+                should_stop=stop,
+                max_runs=args.max_runs,
+                progress=progress,
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+    if args.json:
+        print(json.dumps(report.to_dict(), default=str))
+    elif not args.quiet:
+        d = report.to_dict()
+        print(
+            f"campaign {spec.name}: {d['runs_total']} runs on {report.backend}; "
+            f"{d['runs_done_before']} already in {out}, {d['runs_completed']} now, "
+            f"{d['runs_remaining']} remaining"
+            + (f", {d['runs_lost']} lost" if report.lost else "")
+            + (" (interrupted)" if report.interrupted else "")
+        )
+        if report.dropped_partial_row:
+            print(f"dropped an incomplete last row of {out} (it is run again)")
+        print(summary_table(report))
+        for lost in report.lost:
+            print(
+                f"lost: {lost['scenario']} {lost['features']} features seed {lost['seed']} "
+                f"{lost['options']} after {lost['attempts']} attempts: {lost['error']}"
+            )
+        print(f"wrote {out}")
+    if report.interrupted:
+        print(
+            "reactionless: interrupted; finished runs are saved, run again to resume",
+            file=sys.stderr,
+        )
+    return report.exit_code

@@ -1,11 +1,11 @@
-"""``reactionless reproduce``: Table II over many seeds, the ablations and the baseline."""
+"""``reactionless reproduce``: a shipped campaign suite (default ``table2``: Table II over many
+seeds, the ablations, the baseline) and its report (docs/results.md, docs/campaigns.md)."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import time
+import sys
 from pathlib import Path
 
 from reactionless.cli.common import (
@@ -14,7 +14,7 @@ from reactionless.cli.common import (
     EXIT_OK,
     Stop,
     check_folder,
-    progress_bar,
+    jsonable,
     show_progress,
 )
 from reactionless.errors import OptionsError
@@ -24,10 +24,18 @@ def register(sub) -> None:
     rp = sub.add_parser(
         "reproduce",
         help="Table II over many seeds, the ablations and the baseline (docs/results.md)",
-        description="Run the five Table II rows over N seeds, the direction-criterion and "
+        description="Run a shipped campaign suite and write its report. The default suite, "
+        "table2, runs the five Table II rows over N seeds, the direction-criterion and "
         "singularity ablations, the direct-servo baseline, the feature-update comparison and the "
-        "executed-drift remedy, verifying every run; write runs.csv, table.md, results.md, "
+        "executed-drift remedy, verifying every run; it writes runs.csv, table.md, results.md, "
         "results.json and figures. Exit 0 when every Table II row succeeds in >= 95 % of seeds.",
+    )
+    rp.add_argument(
+        "--suite",
+        default="table2",
+        metavar="NAME",
+        help="the shipped suite to run (default table2: Table II, ablations, baseline; "
+        "docs/campaigns.md)",
     )
     rp.add_argument("--seeds", type=int, default=20, help="seeds per row (default 20)")
     rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
@@ -43,73 +51,104 @@ def register(sub) -> None:
         action="store_true",
         help="skip the singularity ablation and the scenarios where direct servoing fails",
     )
+    rp.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the runs already in OUT/runs.csv and do only the others (default: afresh)",
+    )
     rp.add_argument("--json", action="store_true", help="print one JSON object")
     rp.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     rp.set_defaults(func=run)
 
 
+def _parse_rows(text: str | None) -> list[tuple[str, int]] | None:
+    if not text:
+        return None
+    out = []
+    for item in text.split(","):
+        name, _, nf = item.partition(":")
+        try:
+            out.append((name, int(nf or 6)))
+        except ValueError:
+            raise OptionsError(f"--rows {item!r}: expected SCENARIO:FEATURES") from None
+    return out
+
+
+def run_bar(enabled: bool, total: int):
+    """A progress bar of runs on stderr (None when disabled) and its ``progress`` callback."""
+    if not enabled:
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit="run", file=sys.stderr, dynamic_ncols=True, leave=False)
+
+    def progress(done: int, total: int, solved: int, lost: int) -> None:
+        bar.n = done
+        bar.set_postfix_str(f"solved={solved} lost={lost}", refresh=False)
+        bar.refresh()
+
+    return bar, progress
+
+
 def run(args: argparse.Namespace) -> int:
-    from reactionless.reproduce import ROWS, aggregate, make_jobs, run_all
-    from reactionless.reproduce_report import write_outputs
+    from reactionless.reproduce import DEFAULT_SUITE, load_suite, reproduce, select
 
     out = Path(args.out)
     check_folder(out, "--out")
     if args.seeds < 1 or (args.workers is not None and args.workers < 1):
         raise OptionsError("--seeds and --workers must be >= 1")
-    workers = args.workers or os.cpu_count() or 1
-    rows_sel: list[tuple[str, int]] = list(ROWS)
-    if args.rows:
-        rows_sel = []
-        for item in args.rows.split(","):
-            name, _, nf = item.partition(":")
-            if (name, int(nf or 6)) not in ROWS:
-                raise OptionsError(
-                    f"--rows {item!r}: not a Table II row; choose from "
-                    + ", ".join(f"{n}:{f}" for n, f in ROWS)
-                )
-            rows_sel.append((name, int(nf or 6)))
-    jobs = make_jobs(args.seeds, tuple(rows_sel), extras=not args.no_extras)
-    bar = progress_bar(show_progress(args), len(jobs), unit="run")
-
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.n = done
-            bar.refresh()
-
-    t0 = time.perf_counter()
-    with Stop() as stop:
-        try:
-            rows = run_all(jobs, workers, progress, should_stop=stop)
-        finally:
-            if bar is not None:
-                bar.close()
-        interrupted = stop.requested
-    wall = time.perf_counter() - t0
-    agg = aggregate(rows)
-    agg["seeds"] = args.seeds
-    agg["runs"] = len(rows)
-    agg["wall_time_s"] = wall
-    agg["interrupted"] = interrupted
+    rows = _parse_rows(args.rows)
+    spec = select(load_suite(args.suite, args.seeds), rows, extras=not args.no_extras)
     command = f"reactionless reproduce --seeds {args.seeds} --out {args.out}"
+    if args.suite != DEFAULT_SUITE:
+        command += f" --suite {args.suite}"
     if args.rows:
         command += f" --rows {args.rows}"
     if args.no_extras:
         command += " --no-extras"
     if args.report:
         command += f" --report {args.report}"
-    if rows:
-        # interrupted: the tables now, no figures (exit within a second)
-        write_outputs(rows, agg, out, args.seeds, wall, command, args.report, draw=not interrupted)
+    bar, progress = run_bar(show_progress(args), len(spec.runs))
+    with Stop() as stop:
+        try:
+            rep = reproduce(
+                out,
+                suite_name=args.suite,
+                seeds=args.seeds,
+                rows=rows,
+                extras=not args.no_extras,
+                workers=args.workers,
+                should_stop=stop,
+                progress=progress,
+                resume=args.resume,
+                command=command,
+                report=args.report,
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+    summary = dict(rep.summary)
+    summary.update(
+        suite=args.suite,
+        seeds=args.seeds,
+        runs=len(rep.rows),
+        wall_time_s=rep.wall_s,
+        interrupted=rep.interrupted,
+    )
     if args.json:
-        print(json.dumps(agg))
+        print(json.dumps(jsonable(summary), default=str))
     elif not args.quiet:
-        print((out / "table.md").read_text() if rows else "no run finished")
+        print((out / "table.md").read_text() if rep.rows else "no run finished")
+        for p in rep.written:
+            print(f"wrote {p}")
+        print(f"{len(rep.rows)} runs, {rep.wall_s:.0f} s")
+    if rep.interrupted:
         print(
-            f"\nwrote {out}/runs.csv, table.md, results.md, results.json and figures "
-            f"({len(rows)} runs, {wall:.0f} s)"
+            f"reactionless: interrupted; finished runs are in {out / 'runs.csv'} "
+            "(--resume continues)",
+            file=sys.stderr,
         )
-    if interrupted:
         return EXIT_INTERRUPTED
-    table_rows = agg["rows"]
-    ok = bool(table_rows) and all(r["success_rate"] >= 0.95 for r in table_rows)
-    return EXIT_OK if ok else EXIT_FAILURE
+    if rep.campaign.lost:
+        return EXIT_FAILURE
+    return EXIT_OK if rep.passed else EXIT_FAILURE

@@ -1,0 +1,124 @@
+"""The figures of the ``table2`` suite's report, drawn from stored run profiles: Fig. 5 (the
+direction criterion), Fig. 7 (the singularity bound), direct servoing versus the planner."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from reactionless.planfile import atomic_write_bytes  # noqa: E402
+from reactionless.reproduce_report import Rows  # noqa: E402
+
+__all__ = ["fig5", "fig7", "fig_direct_vs_planner"]
+
+DPI = 80
+
+
+def _save(fig, path: Path) -> Path:
+    atomic_write_bytes(path, lambda f: fig.savefig(f, dpi=DPI, format="png"))
+    plt.close(fig)
+    return path
+
+
+def fig5(rows: Rows, out: Path) -> list[Path]:
+    """Joint and feature velocities of the first arm and camera, with / without the criterion."""
+    pairs = rows.pairs("table")
+    if not pairs:
+        return []
+    first = pairs[0][0]
+    w, o = rows.profile("table", first), rows.profile("no_direction", first)
+    if not (w and o):
+        return []
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex="col")
+    for col, (p, label) in enumerate(((w, "with D.C."), (o, "without D.C."))):
+        t = np.array(p["time"])
+        arm = p["arm_joints"][0]
+        cam = p["cameras"][0]
+        k = len(p["desired"]) // len(p["cameras"])
+        jv = np.array(p["joint_velocities"])[:, arm]
+        fv = np.array(p["feature_velocities"])[:, : min(3, k)]
+        axes[0, col].plot(t, jv)
+        axes[0, col].set_title(f"({'ab'[col]}) joint velocities, arm of {cam}, {label}")
+        axes[0, col].set_ylabel("rad/s")
+        axes[1, col].plot(t, fv)
+        axes[1, col].set_title(f"({'cd'[col]}) feature velocities, {cam}, {label}")
+        axes[1, col].set_ylabel("px/s (area scaled)")
+        axes[1, col].set_xlabel("time [s]")
+    fig.suptitle(f"Effect of the direction criterion (Fig. 5), {first}, first seed")
+    fig.tight_layout()
+    return [_save(fig, out / "fig5_direction_ablation.png")]
+
+
+def fig7(rows: Rows, out: Path) -> list[Path]:
+    """Joint-rate norm and singularity index with and without the bound."""
+    on, off = rows.profile("singularity_on"), rows.profile("singularity_off")
+    pairs = rows.pairs("singularity_on")
+    if not (on and off and pairs):
+        return []
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for p, label, c in ((off, "without bound", "tab:red"), (on, "with mu >= 1e5", "tab:blue")):
+        t = np.array(p["time"])
+        axes[0].plot(
+            t, np.linalg.norm(np.array(p["joint_velocities"]), axis=1), color=c, label=label
+        )
+        axes[1].plot(t, p["mu"], color=c, label=label)
+    axes[1].axhline(1e5, ls="--", color="k", lw=0.8)
+    axes[0].set_title("(a) norm of joint velocity")
+    axes[0].set_ylabel("|theta_dot| [rad/s]")
+    axes[1].set_title("(b) singularity index mu")
+    axes[1].set_ylabel("mu [(kg m^2)^3]")
+    axes[1].set_yscale("log")
+    for ax in axes:
+        ax.set_xlabel("time [s]")
+        ax.legend(fontsize=8)
+    fig.suptitle(f"Singularity avoidance (Fig. 7), {pairs[0][0]}, first seed")
+    fig.tight_layout()
+    return [_save(fig, out / "fig7_singularity.png")]
+
+
+def fig_direct_vs_planner(rows: Rows, out: Path) -> list[Path]:
+    """Image trajectories of direct servoing (top) and the planner (bottom), per camera."""
+    written = []
+    for name, _nf in rows.pairs("direct_fails"):
+        d = rows.profile("direct_fails", name)
+        pl = rows.profile("planner_vs_direct", name) or rows.profile("singularity_on", name)
+        if not (d and pl):
+            continue
+        corners0 = np.array(d["corners_px"])
+        n_cam = corners0.shape[1]
+        fig, axes = plt.subplots(2, n_cam, figsize=(5 * n_cam, 7.5), squeeze=False)
+        for row, (p, label) in enumerate(((d, "direct servo"), (pl, "planner"))):
+            corners = np.array(p["corners_px"])
+            for cam in range(corners.shape[1]):
+                ax = axes[row, cam]
+                W, H = p["image"][cam]
+                ax.add_patch(plt.Rectangle((-0.5, -0.5), W, H, fill=False, color="k"))
+                step = max(1, len(corners) // 20)
+                for i in range(0, len(corners), step):
+                    c = corners[i, cam]
+                    ax.plot(*np.vstack([c, c[:1]]).T, color="0.7", lw=0.6)
+                for last, colour in ((0, "tab:blue"), (-1, "tab:green")):
+                    c = corners[last, cam]
+                    ax.plot(*np.vstack([c, c[:1]]).T, color=colour, lw=2)
+                k = len(p["desired"]) // corners.shape[1]
+                ax.plot(p["desired"][cam * k], p["desired"][cam * k + 1], "rx", ms=9, mew=2)
+                ax.set_xlim(-0.1 * W, 1.1 * W)
+                ax.set_ylim(1.1 * H, -0.1 * H)
+                ax.set_aspect("equal")
+                ax.set_title(
+                    f"{label}, {p['cameras'][cam]}\n{p.get('outcome', '')[:60]}", fontsize=9
+                )
+                ax.set_xlabel("u [px]")
+                ax.set_ylabel("v [px]")
+        fig.suptitle(
+            f"{name}: direct servoing (top) versus the planner (bottom); blue start, "
+            "green last, red x desired centroid"
+        )
+        fig.tight_layout()
+        written.append(_save(fig, out / f"fig_direct_vs_planner_{name}.png"))
+    return written
