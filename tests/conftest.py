@@ -40,3 +40,70 @@ def run_cli(*args: str, cwd=None, timeout: float = 120, **kw) -> subprocess.Comp
         timeout=timeout,
         **kw,
     )
+
+
+# -- waiting on events (tests pass on a loaded machine: no sleep-then-assert) ---------------------
+#: how long a test waits for an event before it fails [s]: generous, for a loaded machine
+PATIENCE = 300.0
+
+
+def wait_until(predicate, what: str, timeout: float = PATIENCE, proc=None) -> None:
+    """Poll ``predicate()`` until it is true; fail after ``timeout`` seconds, or at once when
+    ``proc`` (a subprocess) exits first, naming ``what`` was awaited."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if proc is not None and proc.poll() is not None:
+            out, err = proc.communicate()
+            raise AssertionError(f"the process exited ({proc.returncode}) before {what}: {err}")
+        if time.monotonic() > deadline:
+            raise AssertionError(f"no {what} within {timeout:.0f} s")
+        time.sleep(0.05)
+
+
+def wait_for_line(proc, text: str, timeout: float = PATIENCE) -> list[str]:
+    """Read ``proc``'s stderr (a text pipe) until a line containing ``text``; returns the lines
+    read. The process is killed after ``timeout`` seconds (the test then fails)."""
+    import threading
+
+    lines: list[str] = []
+    timer = threading.Timer(timeout, proc.kill)
+    timer.start()
+    try:
+        for line in proc.stderr:
+            lines.append(line)
+            if text in line:
+                return lines
+    finally:
+        timer.cancel()
+    raise AssertionError(f"no line with {text!r} on stderr: {''.join(lines)}")
+
+
+#: python -c code: the CLI, announcing "planning started" on stderr at the planner's first
+#: progress report (the event tests wait for before they send a signal)
+ANNOUNCING_CLI = """
+import sys
+from reactionless.planner import ImageSpaceRRT
+from reactionless.cli import main
+
+_plan = ImageSpaceRRT.plan
+
+
+def plan(self, *args, progress=None, **kw):
+    said = []
+
+    def tick(p):
+        if not said:
+            said.append(1)
+            sys.stderr.write("planning started\\n")
+            sys.stderr.flush()
+        if progress is not None:
+            progress(p)
+
+    return _plan(self, *args, progress=tick, **kw)
+
+
+ImageSpaceRRT.plan = plan
+sys.exit(main(sys.argv[1:]))
+"""

@@ -7,21 +7,25 @@ Runs are tiny (symmetric, 6 features, 150 iterations: about 0.1 s each).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
+import math
 import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
+from conftest import wait_until
 from reactionless.campaign import (
     TIMING_COLUMNS,
+    ResultsFile,
     columns,
     load_spec,
     parse_spec,
+    read_rows,
     run_campaign,
     run_key,
     run_one,
@@ -77,9 +81,7 @@ def always_dies_for_seed_1(**kw):
 
 def reports_blas_threads(**kw):
     seen = ",".join(os.environ.get(v, "-") for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"))
-    row = run_one(**kw)
-    row["reason"] = f"threads {seen}"
-    return row
+    return dataclasses.replace(run_one(**kw), reason=f"threads {seen}")
 
 
 # -- the spec -------------------------------------------------------------------------------------
@@ -191,9 +193,7 @@ def test_missing_spec_and_unwritable_out(tmp_path, capsys):
     (tmp_path / "other.csv").write_text("a,b\n1,2\n")
     with pytest.raises(CampaignError, match="missing columns run_key"):
         run_campaign(spec, tmp_path / "other.csv")
-    from reactionless.campaign import _Results
-
-    held = _Results(tmp_path / "held.csv", columns())
+    held = ResultsFile(tmp_path / "held.csv", columns())
     try:
         with pytest.raises(CampaignError, match="another campaign is writing"):
             run_campaign(spec, tmp_path / "held.csv")
@@ -227,7 +227,7 @@ def test_local_cluster_gives_the_rows_of_local_processes(tmp_path):
         )
     assert dask.completed == 6 and dask.exit_code == 0
     a, b = rows(tmp_path / "local.csv"), rows(tmp_path / "dask.csv")
-    assert list(a[0]) == columns() == list(b[0])
+    assert list(a[0]) == columns(spec.cameras) == list(b[0])
     assert {r["reason"] for r in b} == {"threads 1,1"}  # one BLAS thread per worker
     for r in b:
         r["reason"] = next(x["reason"] for x in a if x["run_key"] == r["run_key"])
@@ -246,18 +246,156 @@ def test_local_cluster_gives_the_rows_of_local_processes(tmp_path):
     assert all(x["runs"] == 3 and 1 < x["median_nodes"] <= 151 for x in g["groups"])
 
 
-def test_a_solved_run_is_verified():
+def test_a_solved_run_is_verified_and_its_row_survives_the_csv(tmp_path):
     row = run_one("symmetric", 6, 0, {"max_iterations": 3000})
-    assert row["status"] == "success" and row["verified"] is True and row["solved"] is True
-    assert row["verify_failures"] == "" and row["nodes"] == row["graph_states"] > 1
-    assert row["total_base_reaction_rad"] < 1e-10
-    assert max(row["final_feature_error_px_cam1"], row["final_feature_error_px_cam2"]) < 1
+    assert row.status == "success" and row.verified is True and row.solved is True
+    assert row.verify_failures == "" and row.nodes == row.graph_states > 1
+    assert row.total_base_reaction_rad < 1e-10
+    assert [c.name for c in row.cameras] == ["cam1", "cam2"]
+    # at the radius (before settling) and after settling: settling shrinks error and rates
+    assert row.nodes_before_settling == row.nodes - row.settle_steps < row.nodes
+    for c in row.cameras:
+        assert c.final_feature_error_px < c.feature_error_px_at_radius <= 1.0  # the radius
+        assert c.final_joint_velocity_norm < c.joint_velocity_norm_at_radius
+        assert c.executed_final_feature_error_px == pytest.approx(c.final_feature_error_px, abs=0.1)
+    assert dict(row.rejections).keys() == {
+        "joint_limit",
+        "singularity",
+        "field_of_view",
+        "numerical",
+        "no_parent",
+    }
+    # the typed row, written and read back, is the same row
+    out = tmp_path / "r.csv"
+    store = ResultsFile(out, columns(["cam1", "cam2"]))
+    store.write(row)
+    store.close()
+    (back,) = read_rows(out)
+    assert back == row
+    assert list(row.to_record()) == columns(["cam1", "cam2"])
 
 
-def test_a_bad_run_is_an_error_row_not_a_crash():
+def test_a_bad_run_is_an_error_row_not_a_crash(tmp_path):
     row = run_one("symmetric", 6, 0, {"alpha_deg": 500.0})
-    assert row["status"] == "error" and row["solved"] is False
-    assert "OptionsError" in row["reason"] and "alpha_deg" in row["reason"]
+    assert row.status == "error" and row.solved is False and row.nodes is None
+    assert "OptionsError" in row.reason and "alpha_deg" in row.reason
+    out = tmp_path / "r.csv"
+    store = ResultsFile(out, columns())
+    store.write(dataclasses.replace(row, run_key="k"))
+    store.close()
+    rec = rows(out)[0]
+    assert rec["nodes"] == "" and rec["final_feature_error_px_cam1"] == ""
+    assert read_rows(out)[0].nodes is None
+
+
+def test_columns_are_named_by_camera_for_any_number_of_cameras(tmp_path):
+    """Per-camera (and per-arm) columns carry the scenario's camera names."""
+    text, _, _ = scenario_text("symmetric")
+    text = text.replace('name = "cam1"', 'name = "left"').replace('name = "cam2"', 'name = "right"')
+    (tmp_path / "lr.toml").write_text(text)
+    spec = parse_spec(
+        {"scenarios": ["symmetric", "lr.toml"], "seeds": [0], "options": {"max_iterations": 5}},
+        folder=tmp_path,
+    )
+    assert spec.cameras == ("cam1", "cam2", "left", "right")
+    cols = columns(spec.cameras)
+    for cam in spec.cameras:
+        for fig in ("final_feature_error_px", "joint_velocity_norm_at_radius"):
+            assert f"{fig}_{cam}" in cols
+    rep = run_campaign(spec, tmp_path / "r.csv", workers=1)
+    assert rep.completed == 2
+    by = {r["scenario"]: r for r in rows(tmp_path / "r.csv")}
+    assert by["lr.toml"]["final_feature_error_px_left"] != ""
+    assert by["lr.toml"]["final_feature_error_px_cam1"] == ""
+    assert by["symmetric"]["final_feature_error_px_left"] == ""
+    assert not math.isnan(float(by["symmetric"]["final_joint_velocity_norm_cam2"]))
+
+
+EXPERIMENTS = """
+name = "exp"
+scenarios = ["symmetric"]
+features = 6
+seeds = {start = 0, count = 2}
+[options]
+max_iterations = 50
+[[experiments]]
+name = "base"
+[[experiments]]
+name = "no_dc"
+options = { direction_criterion = false }
+[[experiments]]
+name = "servo"
+kind = "direct"
+seeds = [0]
+scenarios = [{ name = "edge-of-view", features = 6 }]
+profiles = true
+tags = ["extra"]
+"""
+
+
+def test_experiments_inherit_the_top_level_and_get_their_own_keys(tmp_path):
+    spec = load_spec(write_spec(tmp_path, EXPERIMENTS))
+    assert spec.experiments == ("base", "no_dc", "servo")
+    by = {}
+    for r in spec.runs:
+        by.setdefault(r.experiment, []).append(r)
+    assert [r.seed for r in by["base"]] == [0, 1] == [r.seed for r in by["no_dc"]]
+    assert all(r.options["max_iterations"] == 50 for r in spec.runs)  # inherited [options]
+    assert by["base"][0].options["direction_criterion"] is True
+    assert by["no_dc"][0].options["direction_criterion"] is False
+    (servo,) = by["servo"]
+    assert servo.kind == "direct" and servo.scenario == "edge-of-view" and servo.profile
+    assert servo.tags == ("extra",) and by["base"][0].tags == ()
+    # the kind and the experiment are in the key; a plain spec's keys do not change
+    assert len({r.key for r in spec.runs}) == len(spec.runs) == 5
+    plain = by["base"][0]
+    assert plain.key == run_key("symmetric", 6, 0, plain.options, "rrt", "base")
+    assert plain.key != run_key("symmetric", 6, 0, plain.options)
+    assert run_key("symmetric", 6, 0, plain.options, "direct") != run_key(
+        "symmetric", 6, 0, plain.options
+    )
+    # --seeds replaces the top-level seeds only
+    again = load_spec(tmp_path / "tiny.toml", seeds=3)
+    assert sorted({r.seed for r in again.runs if r.experiment == "base"}) == [0, 1, 2]
+    assert [r.seed for r in again.runs if r.experiment == "servo"] == [0]
+
+
+@pytest.mark.parametrize(
+    ("edit", "key", "words"),
+    [
+        (('kind = "direct"', 'kind = "servo"'), "experiments[2].kind", "rrt, direct"),
+        (('name = "no_dc"', 'name = "base"'), "experiments[1].name", "duplicate"),
+        (("profiles = true", "profiles = 1"), "experiments[2].profiles", "true or false"),
+        (('tags = ["extra"]', "tags = 3"), "experiments[2].tags", "list of strings"),
+        (('tags = ["extra"]', "tag = []"), "experiments[2].tag", "did you mean 'tags'"),
+        (
+            ("direction_criterion = false", "direction_criterio = false"),
+            "experiments[1].options.direction_criterio",
+            "did you mean",
+        ),
+    ],
+)
+def test_experiment_errors_name_the_experiment(tmp_path, edit, key, words):
+    path = write_spec(tmp_path, EXPERIMENTS.replace(*edit), "bad.toml")
+    with pytest.raises(CampaignError) as err:
+        load_spec(path)
+    msg = str(err.value)
+    assert "\n" not in msg and f"{path}: {key}: " in msg and words in msg
+
+
+def test_a_direct_run_and_its_profile(tmp_path):
+    spec = load_spec(write_spec(tmp_path, EXPERIMENTS))
+    servo = spec.subset(lambda r: r.experiment == "servo")
+    out = tmp_path / "r.csv"
+    assert run_campaign(servo, out, workers=1).completed == 1
+    (row,) = read_rows(out)
+    assert row.kind == "direct" and row.experiment == "servo" and row.status == "failure"
+    assert "field of view" in row.reason and row.iterations is not None
+    from reactionless.campaign import read_profile
+
+    prof = read_profile(out, row.run_key)
+    assert prof is not None and prof["cameras"] == ["cam1", "cam2"]
+    assert len(prof["time"]) == row.path_nodes == len(prof["corners_px"])
 
 
 # -- resuming -------------------------------------------------------------------------------------
@@ -341,7 +479,8 @@ def test_cli_prints_one_json_summary(tmp_path, capsys, monkeypatch):
 
 
 def test_sigint_keeps_finished_rows_and_exits_130(tmp_path):
-    spec = write_spec(tmp_path, TINY.replace("max_iterations = 150", "max_iterations = 3000"))
+    text = TINY.replace("max_iterations = 150", "max_iterations = 3000")
+    spec = write_spec(tmp_path, text.replace("count = 3", "count = 20"))
     out = tmp_path / "r.csv"
     proc = subprocess.Popen(
         [sys.executable, "-m", "reactionless.cli", "campaign", str(spec), "--out", str(out)]
@@ -351,16 +490,19 @@ def test_sigint_keeps_finished_rows_and_exits_130(tmp_path):
         text=True,
         env=os.environ | {"PYTHONWARNINGS": "ignore"},
     )
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and (not out.exists() or len(rows(out)) < 1):
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
-    t0 = time.monotonic()
-    _, err = proc.communicate(timeout=15)
+    try:
+        wait_until(lambda: out.exists() and len(rows(out)) >= 1, "first row", proc=proc)
+        proc.send_signal(signal.SIGINT)
+        # 40 runs of ~1 s each (far longer on a loaded machine) are left: exiting well within
+        # the timeout, with rows missing, means the workers were stopped, not waited for
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130, err
-    assert time.monotonic() - t0 < 5
     assert "interrupted" in err and "Traceback" not in err
     done = rows(out)
-    assert 1 <= len(done) < 6
+    assert 1 <= len(done) < 40
     keys = [r["run_key"] for r in done]
     assert len(keys) == len(set(keys))

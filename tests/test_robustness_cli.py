@@ -8,12 +8,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
-from conftest import run_cli
+from conftest import ANNOUNCING_CLI, run_cli, wait_for_line
 from reactionless.cli import main
 from reactionless.planfile import read_plan
 from robustness_cases import CASES, Case, edited, make_valid_plan, symmetric_text
@@ -91,12 +90,19 @@ def test_bad_input_in_a_fresh_process(case_id, tmp_path, valid_plan):
     assert res.stdout == ""
 
 
-def test_unwritable_out_is_reported_before_planning(tmp_path):
-    """The output check precedes loading and planning: it answers at once, nothing written."""
-    t0 = time.perf_counter()
+def test_unwritable_out_is_reported_before_planning(tmp_path, monkeypatch):
+    """The output check precedes loading and planning: no scenario is loaded, nothing planned,
+    nothing written."""
+    import reactionless.scenario
+    from reactionless.planner import ImageSpaceRRT
+
+    def never(*args, **kw):
+        raise AssertionError("loaded or planned before checking --out")
+
+    monkeypatch.setattr(reactionless.scenario, "load_scenario", never)
+    monkeypatch.setattr(ImageSpaceRRT, "plan", never)
     rc = main(["plan", "--max-iterations", "1000000", "--out", str(tmp_path / "no" / "p.npz")])
     assert rc == 2
-    assert time.perf_counter() - t0 < 0.5
     assert not (tmp_path / "no").exists()
 
 
@@ -114,7 +120,7 @@ LONG = (
 def test_signal_during_plan_saves_the_partial_plan(tmp_path, sig):
     (tmp_path / "long.toml").write_text(edited(symmetric_text(), LONG))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "reactionless.cli", "plan", "--scenario", "long.toml", "--json"],
+        [sys.executable, "-c", ANNOUNCING_CLI, "plan", "--scenario", "long.toml", "--json"],
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -122,18 +128,15 @@ def test_signal_during_plan_saves_the_partial_plan(tmp_path, sig):
         env=os.environ | {"PYTHONWARNINGS": "ignore"},
     )
     try:
-        time.sleep(3.0)  # imports, scenario, and well into planning
-        assert proc.poll() is None, proc.communicate()
-        t0 = time.perf_counter()
+        wait_for_line(proc, "planning started")  # the event: iterations are running
         proc.send_signal(sig)
-        out, err = proc.communicate(timeout=30)
-        latency = time.perf_counter() - t0
+        # the plan would run for 1000 s: exiting well within the timeout means it stopped
+        out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
     assert proc.returncode == 130, err
-    assert latency < 1.0, f"exit {latency:.2f} s after the signal"
     summary = json.loads(out)
     assert summary["status"] == "interrupted"
     plan = read_plan(tmp_path / "plan.npz")

@@ -3,7 +3,6 @@ non-finite ever enters the tree (the cause is counted instead)."""
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -148,9 +147,7 @@ def test_non_finite_integration_is_counted_not_raised(sc):
 
 def test_budget_is_checked_before_work(sc):
     """A budget already spent ends the run at once (no extension is attempted)."""
-    t0 = time.perf_counter()
     res = ImageSpaceRRT(sc.system(), never_arrives(sc, time_limit=1e-9)).plan(
         sc.q_init, sc.desired_features
     )
     assert res.outcome.status == "failure" and res.stats.iterations == 0
-    assert time.perf_counter() - t0 < 0.5

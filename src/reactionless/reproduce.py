@@ -137,6 +137,14 @@ def select(
     return spec.subset(wanted)
 
 
+def seed_major(spec: CampaignSpec) -> CampaignSpec:
+    """The runs ordered by seed (stable): a reproduction stopped early has every experiment
+    for the first seeds, and resuming with more seeds only appends."""
+    from dataclasses import replace
+
+    return replace(spec, runs=tuple(sorted(spec.runs, key=lambda r: r.seed)))
+
+
 def _table2_rows() -> tuple[tuple[str, int], ...]:
     """Table II's rows, read from the shipped spec (no scenario is loaded)."""
     data = tomllib.loads(_spec_text("table2.toml"))
@@ -195,7 +203,7 @@ def reproduce(
     terminated at once, and the tables of the finished runs are written (no figures).
     """
     s = suite(suite_name)
-    spec = select(load_suite(suite_name, seeds), rows, extras)
+    spec = seed_major(select(load_suite(suite_name, seeds), rows, extras))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
