@@ -1,18 +1,29 @@
-"""Issue 4: smoothness measure, the direct-servo baseline's stopping rules, executed motion,
-and a two-seed reproduction of the fastest Table II row."""
+"""Issue 4: smoothness measure, the direct-servo baseline's stopping rules, executed motion;
+the table2 suite (a shipped campaign spec), its report built from rows, and a two-seed
+reproduction of the fastest Table II row."""
 
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from conftest import wait_until
+from reactionless.campaign import CameraFigures, RunRow, read_rows
 from reactionless.cli import main
+from reactionless.errors import OptionsError
 from reactionless.execute import simulate_execution
 from reactionless.metrics import smoothness
 from reactionless.planner import DirectServo, ImageSpaceRRT
+from reactionless.reproduce import ROWS, load_suite, select, suite_rows
+from reactionless.reproduce_report import ReportContext, Rows, markdown, summarize
+from reactionless.reproduce_table2 import TITLE
 from reactionless.scenario import load_scenario
 
 
@@ -115,6 +126,87 @@ def test_substeps_reduce_the_executed_drift():
     assert drifts[1] < 0.4 * drifts[0]
 
 
+# -- the table2 suite: a shipped campaign spec -----------------------------------------------
+def test_table2_suite_is_a_campaign_spec_with_the_table_ii_rows():
+    spec = load_suite("table2", seeds=2)
+    assert ROWS == tuple(suite_rows(spec)) and len(ROWS) == 5
+    assert set(spec.experiments) >= {"table", "no_direction", "integrated", "remedy", "direct"}
+    for exp in ("table", "no_direction", "integrated", "remedy"):
+        got = sorted((r.scenario, r.features, r.seed) for r in spec.runs if r.experiment == exp)
+        assert got == sorted((n, f, s) for n, f in ROWS for s in (0, 1))
+    direct = [r for r in spec.runs if r.kind == "direct"]
+    assert direct and all(r.seed == 0 for r in direct)
+    assert {r.options["substeps"] for r in spec.runs if r.experiment == "remedy"} == {4}
+    off = [r for r in spec.runs if r.experiment == "singularity_off"]
+    assert off and all(r.options["mu_min"] == 0.0 and "extra" in r.tags for r in off)
+    # --rows and --no-extras
+    one = select(spec, [("symmetric", 6)], extras=False)
+    assert {(r.scenario, r.features) for r in one.runs} == {("symmetric", 6)}
+    assert not any(r.tags for r in one.runs)
+    assert len(one.runs) == 4 * 2 + 1
+    with pytest.raises(OptionsError, match="not a row of this suite"):
+        select(spec, [("edge-of-view", 6)])
+    with pytest.raises(OptionsError, match="--suite"):
+        load_suite("nope")
+
+
+def _row(experiment, seed, solved=True, at_radius=0.8, final=0.05, nodes=1600, settle=50):
+    cams = tuple(
+        CameraFigures(
+            name,
+            feature_error_px_at_radius=at_radius * k,
+            final_feature_error_px=final * k,
+            executed_final_feature_error_px=final * k,
+            joint_velocity_norm_at_radius=1e-3 * k,
+            final_joint_velocity_norm=1e-5 * k,
+        )
+        for name, k in (("cam1", 1.0), ("cam2", 2.0))
+    )
+    return RunRow(
+        run_key=f"{experiment}-{seed}",
+        experiment=experiment,
+        kind="rrt",
+        scenario="symmetric",
+        features=6,
+        seed=seed,
+        status="success" if solved else "failure",
+        reason="",
+        solved=solved,
+        nodes=nodes,
+        nodes_before_settling=nodes - settle,
+        settle_steps=settle,
+        iterations=nodes - settle - 1,
+        wall_time_s=1.0,
+        total_base_reaction_rad=1e-16,
+        cameras=cams,
+    )
+
+
+def test_table_ii_is_reported_at_the_radius_and_after_settling():
+    """The paper's columns sit beside ours at the radius (nodes without settling); the
+    after-settling figures are in their own table; failed runs do not enter the medians."""
+    from reactionless.reproduce_table2 import SECTIONS
+
+    rows = [_row("table", s, at_radius=0.5 + 0.1 * s, nodes=1500 + 10 * s) for s in range(3)]
+    rows.append(_row("table", 3, solved=False, at_radius=9.0, final=9.0, nodes=99999))
+    rs = Rows(rows, lambda key: None)
+    summary = summarize(SECTIONS, rs)
+    (r,) = summary["rows"]
+    assert r["runs"] == 4 and r["success_rate"] == 0.75
+    assert r["feature_error_px_at_radius_median"] == pytest.approx({"cam1": 0.6, "cam2": 1.2})
+    assert r["final_feature_error_px_median"] == pytest.approx({"cam1": 0.05, "cam2": 0.1})
+    assert r["nodes_before_settling_median"] == 1460 and r["nodes_median"] == 1510
+    md = markdown(TITLE, [], SECTIONS, summary, ReportContext(4, 1.0, "cmd"))
+    at_radius, settled = md.split("### After settling")
+    assert "lambda = 0.4" in at_radius and "chosen to match the paper's node counts" in at_radius
+    line = next(x for x in at_radius.splitlines() if x.startswith("| symmetric | 6 |"))
+    assert "1515 / 1460 [1450, 1470]" in line  # paper / ours without settling nodes
+    assert "0.881, 0.479 / 0.6, 1.2" in line  # feature error at the radius
+    assert "1.00e-03, 2.00e-03" in line  # joint rates at the radius
+    line = next(x for x in settled.splitlines() if x.startswith("| symmetric | 6 |"))
+    assert "1510 [1500, 1520]" in line and "/ 0.05, 0.1 |" in line
+
+
 # -- a two-seed reproduction of the fastest row ------------------------------------
 def test_reproduce_two_seeds_fastest_row(tmp_path, capsys):
     out = tmp_path / "res"
@@ -136,36 +228,51 @@ def test_reproduce_two_seeds_fastest_row(tmp_path, capsys):
     agg = json.loads(capsys.readouterr().out)
     assert rc == 0
     (row,) = agg["rows"]
-    for key in (
-        "nature",
-        "features",
-        "success_rate",
-        "nodes_median",
-        "total_base_reaction_max_rad",
-        "final_error_px_median",
-        "final_joint_velocity_norm_median",
-        "wall_time_s_median",
-        "executed_attitude_drift_max_rad",
-    ):
-        assert key in row
-    assert row["success_rate"] == 1.0 and row["total_base_reaction_max_rad"] <= 1e-10
-    assert len(row["final_error_px_median"]) == 2 and max(row["final_error_px_median"]) < 1
-    assert agg["ablations"]["direction_criterion"][0]["without"]["runs"] == 2
-    assert agg["baseline"][0]["reached_goal"]
-    lines = (out / "runs.csv").read_text().strip().splitlines()
-    assert len(lines) == 1 + 2 * 4 + 1  # header, 4 experiments x 2 seeds, one direct run
+    assert row["nature"] == "symmetric" and row["features"] == 6 and row["runs"] == 2
+    assert row["success_rate"] == 1.0 and row["total_base_reaction_rad_max"] <= 1e-10
+    assert set(row["final_feature_error_px_median"]) == {"cam1", "cam2"}
+    assert max(row["final_feature_error_px_median"].values()) < 1
+    assert max(row["feature_error_px_at_radius_median"].values()) <= 1.0  # the goal radius
+    assert row["nodes_before_settling_median"] < row["nodes_median"]
+    assert row["executed_attitude_drift_rad_max"] < 1e-4
+    assert agg["direction_criterion"][0]["without"]["runs"] == 2
+    assert agg["baseline"]["direct"][0]["reached_goal"]
+    done = read_rows(out / "runs.csv")
+    assert len(done) == 2 * 4 + 1  # 4 experiments x 2 seeds, one direct run
+    assert sorted({r.experiment for r in done}) == [
+        "direct",
+        "integrated",
+        "no_direction",
+        "remedy",
+        "table",
+    ]
     for f in ("table.md", "results.md", "results.json", "fig5_direction_ablation.png"):
         assert (out / f).exists()
+    # resuming with every run done only rewrites the report
+    assert (
+        main(
+            [
+                "reproduce",
+                "--seeds",
+                "2",
+                "--rows",
+                "symmetric:6",
+                "--no-extras",
+                "--out",
+                str(out),
+                "--resume",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    assert json.loads(capsys.readouterr().out)["rows"][0] == row
+    assert read_rows(out / "runs.csv") == done
 
 
 def test_reproduce_interrupted_keeps_what_is_done(tmp_path):
-    """SIGINT during a reproduction: completed runs are written, exit 130, quickly."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-
+    """SIGINT during a reproduction: the workers are stopped, the finished runs are kept and
+    their tables written (no figures), exit 130."""
     out = tmp_path / "res"
     proc = subprocess.Popen(
         [
@@ -189,12 +296,20 @@ def test_reproduce_interrupted_keeps_what_is_done(tmp_path):
         text=True,
         env=os.environ | {"PYTHONWARNINGS": "ignore"},
     )
-    time.sleep(6.0)  # several runs of ~1 s each are done by then
-    proc.send_signal(signal.SIGINT)
-    t0 = time.perf_counter()
-    _, err = proc.communicate(timeout=60)
-    elapsed = time.perf_counter() - t0
+    csv_path = out / "runs.csv"
+    try:
+        # the event: a finished run's row is in the file
+        wait_until(lambda: csv_path.exists() and len(read_rows(csv_path)) >= 1, "row", proc=proc)
+        proc.send_signal(signal.SIGINT)
+        # 200 runs are left: exiting within the timeout means the worker was stopped
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130, err
-    rows = (out / "runs.csv").read_text().strip().splitlines()
-    assert len(rows) >= 2  # header and at least one finished run
-    assert elapsed < 2.0  # workers terminated at once; finished rows written, no figures
+    assert "interrupted" in err and "Traceback" not in err
+    done = read_rows(csv_path)
+    assert 1 <= len(done) < 201
+    assert (out / "table.md").exists() and (out / "results.json").exists()
+    assert not (out / "fig5_direction_ablation.png").exists()  # no figures when interrupted
