@@ -240,7 +240,8 @@ def fmt_count_range(r: Sequence[float]) -> str:
     return f"[{fmt_count(r[0])}, {fmt_count(r[1])}]"
 
 
-def fmt_cams(v: dict[str, float] | Sequence[float]) -> str:
+def fmt_cams(v: Any) -> str:
+    """Per-camera values (a {camera: value} dict or a sequence), comma-separated."""
     vals = list(v.values()) if isinstance(v, dict) else list(v)
     return ", ".join(fmt(x) for x in vals)
 

@@ -95,7 +95,7 @@ def run_one(
     t0 = time.perf_counter()
     limit_threads()
     label = label or scenario
-    ident = {
+    ident: dict[str, Any] = {
         "experiment": experiment,
         "kind": kind,
         "scenario": label,
