@@ -288,6 +288,26 @@ def test_a_bad_run_is_an_error_row_not_a_crash(tmp_path):
     assert read_rows(out)[0].nodes is None
 
 
+def test_rows_export_to_parquet_with_their_types(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from reactionless.campaign import to_parquet
+
+    out = tmp_path / "r.csv"
+    store = ResultsFile(out, columns())
+    good = run_one("symmetric", 6, 0, {"max_iterations": 40})
+    bad = run_one("symmetric", 6, 1, {"alpha_deg": 500.0})
+    store.write(good)
+    store.write(dataclasses.replace(bad, run_key="bad"))
+    store.close()
+    table = pq.read_table(to_parquet(out, tmp_path / "r.parquet"))
+    assert table.column_names == columns(["cam1", "cam2"])
+    d = table.to_pydict()
+    assert d["run_key"] == [good.run_key, "bad"] and d["solved"] == [False, False]
+    assert d["nodes"] == [good.nodes, None]  # an error row's figures are nulls
+    assert d["final_feature_error_px_cam2"][0] == good.camera("cam2").final_feature_error_px
+    assert d["opt_max_iterations"] == [40, None]
+
+
 def test_columns_are_named_by_camera_for_any_number_of_cameras(tmp_path):
     """Per-camera (and per-arm) columns carry the scenario's camera names."""
     text, _, _ = scenario_text("symmetric")

@@ -66,7 +66,7 @@ def _table_md(rows: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
         "counts** (docs/planner.md: 0.4 lands the symmetric 6-feature case near 1,515 nodes), so "
         "node counts agreeing with the paper is by construction, not a finding.",
         "",
-        "| nature | feat. | success | nodes without settling: paper / ours median [range] | "
+        "| nature | feat. | solved / runs | nodes without settling: paper / ours median [range] | "
         "total base reaction [rad]: paper / ours max | joint velocity at the radius [rad/s]: "
         "paper / ours median | feature error at the radius [px]: paper / ours median | "
         "iterations | wall time [s] |",
@@ -75,7 +75,7 @@ def _table_md(rows: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
     for r in rows:
         p = PAPER.get((r["nature"], r["features"]), (None, None, (None,), (None,)))
         L.append(
-            f"| {r['nature']} | {r['features']} | {pct(r['success_rate'])} | "
+            f"| {r['nature']} | {r['features']} | {r['solved']}/{r['runs']} | "
             f"{p[0] if p[0] is not None else '-'} / {fmt_count(r['nodes_before_settling_median'])} "
             f"{fmt_count_range(r['nodes_before_settling_range'])} | "
             f"{fmt(p[1])} / {fmt(r['total_base_reaction_rad_max'])} | "

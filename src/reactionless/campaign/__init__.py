@@ -9,10 +9,12 @@ The one experiment harness of the project: ``reactionless campaign SPEC.toml`` a
 - :mod:`~reactionless.campaign.worker`: the one run function (:func:`run_one`);
 - :mod:`~reactionless.campaign.store`: the results file (CSV, locking, resuming, profiles);
 - :mod:`~reactionless.campaign.backends`: local processes, Dask LocalCluster, a scheduler;
-- :mod:`~reactionless.campaign.driver`: :func:`run_campaign`.
+- :mod:`~reactionless.campaign.driver`: :func:`run_campaign`;
+- :mod:`~reactionless.campaign.export`: :func:`to_parquet` (the ``[parquet]`` extra).
 """
 
 from reactionless.campaign.driver import CampaignReport, Progress, run_campaign, summary_table
+from reactionless.campaign.export import to_parquet
 from reactionless.campaign.row import (
     CAMERA_COLUMNS,
     TIMING_COLUMNS,
@@ -45,4 +47,5 @@ __all__ = [
     "run_key",
     "run_one",
     "summary_table",
+    "to_parquet",
 ]

@@ -156,9 +156,8 @@ class RunRow:
             if split is not None:
                 cams.setdefault(split[1], {})[split[0]] = _float(v)
         kw["cameras"] = tuple(CameraFigures(n, **f) for n, f in cams.items())
-        kw["options"] = tuple(
-            (col[4:], _option(v)) for col, v in rec.items() if col.startswith("opt_")
-        )
+        opts = [(col[4:], _option(v)) for col, v in rec.items() if col.startswith("opt_")]
+        kw["options"] = tuple(o for o in opts if o[1] is not None)
         return cls(**kw)
 
 
@@ -226,6 +225,8 @@ def _option(v: Any) -> Any:
     if not isinstance(v, str):
         return v
     s = v.strip()
+    if not s:
+        return None
     if s in ("True", "False"):
         return s == "True"
     for conv in (int, float):

@@ -34,6 +34,11 @@ def register(sub) -> None:
     )
     cp.add_argument("--out", help="results CSV (default: SPEC's name with .csv, here)")
     cp.add_argument("--max-runs", type=int, help="stop after this many new runs")
+    cp.add_argument(
+        "--parquet",
+        metavar="PATH",
+        help="also write this spec's rows as Parquet (needs the [parquet] extra: pyarrow)",
+    )
     cp.add_argument("--json", action="store_true", help="print one JSON summary object")
     cp.add_argument("--quiet", action="store_true", help="print nothing but errors")
     cp.set_defaults(func=run)
@@ -48,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
             "--workers and --scheduler exclude each other (the cluster has its own)"
         )
     spec = load_spec(args.spec)
+    if args.parquet and not Path(args.parquet).resolve().parent.is_dir():
+        raise CampaignError(f"--parquet {args.parquet!r}: its folder does not exist")
     out = args.out or f"{Path(args.spec).stem}.csv"
     bar, progress = run_bar(show_progress(args), len(spec.runs))
     with Stop() as stop:
@@ -65,6 +72,11 @@ def run(args: argparse.Namespace) -> int:
         finally:
             if bar is not None:
                 bar.close()
+    written = [Path(out)]
+    if args.parquet:
+        from reactionless.campaign import to_parquet
+
+        written.append(to_parquet(out, args.parquet, report.keys))
     if args.json:
         print(json.dumps(report.to_dict(), default=str))
     elif not args.quiet:
@@ -84,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
                 f"lost: {lost['scenario']} {lost['features']} features seed {lost['seed']} "
                 f"{lost['options']} after {lost['attempts']} attempts: {lost['error']}"
             )
-        print(f"wrote {out}")
+        for p in written:
+            print(f"wrote {p}")
     if report.interrupted:
         print(
             "reactionless: interrupted; finished runs are saved, run again to resume",
