@@ -219,7 +219,8 @@ def reproduce(
     done = read_rows(out / RESULTS, campaign.keys)
     rep = Reproduction(s, spec, campaign, done, {}, wall)
     n_seeds = seeds if seeds is not None else _seed_count(spec)
-    ctx = ReportContext(n_seeds, wall, command)
+    worker_s = sum(r.run_time_s or 0.0 for r in done)
+    ctx = ReportContext(n_seeds, wall, command, worker_s=worker_s)
     rep.summary, rep.written = write_report(s, done, out, ctx, report, draw=not rep.interrupted)
     return rep
 

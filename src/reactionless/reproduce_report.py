@@ -12,7 +12,7 @@ import json
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -58,12 +58,15 @@ class Rows:
 @dataclass(frozen=True)
 class ReportContext:
     """What a section's Markdown may need besides its summary: the seeds per row, the wall
-    time, the command that regenerates the report, and the figure folder (relative link)."""
+    time of this invocation, the summed worker time of the runs (earlier invocations' included
+    when resumed), the command that regenerates the report, and the figure folder (relative
+    link)."""
 
     seeds: int
     wall_s: float
     command: str
     img: str = ""
+    worker_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -214,7 +217,7 @@ def write_outputs(
     if report:
         rp = Path(report)
         rel = os.path.relpath(out, rp.parent)
-        ctx2 = ReportContext(ctx.seeds, ctx.wall_s, ctx.command, img=f"{rel}/")
+        ctx2 = replace(ctx, img=f"{rel}/")
         md2 = markdown(title, intro, sections, summary, ctx2)
         atomic_write_bytes(rp, lambda f: f.write(md2.encode()))
         written.append(rp)

@@ -29,12 +29,14 @@ REMEDY_SUBSTEPS = 4
 
 def intro(ctx: ReportContext) -> list[str]:
     return [
-        f"Regenerate with `{ctx.command}` ({ctx.seeds} seeds per row; this run took "
-        f"{ctx.wall_s:.0f} s of wall time on the machine it ran on, shared and loaded). The runs "
-        "are the campaign `src/reactionless/campaigns/table2.toml` (docs/campaigns.md); every "
-        "run is re-checked by the `verify` logic and a run that fails verification counts as a "
-        "failure. Medians over successful runs, [min, max] in brackets. Feature errors per camera "
-        "in scaled pixels; joint velocities per arm (the arm carrying that camera).",
+        f"Regenerate with `{ctx.command}` ({ctx.seeds} seeds per row; the runs took "
+        f"{ctx.worker_s / 60:.0f} min of worker time in all, on the machine they ran on, which "
+        "may have been shared and loaded: times are not benchmarks, see docs/performance.md). "
+        "The runs are the campaign `src/reactionless/campaigns/table2.toml` "
+        "(docs/campaigns.md), one row each in `runs.csv`; every run is re-checked by the "
+        "`verify` logic and a run that fails verification counts as a failure. Medians over "
+        "successful runs, [min, max] in brackets. Feature errors per camera in scaled pixels; "
+        "joint velocities per arm (the arm carrying that camera).",
     ]
 
 
@@ -63,8 +65,9 @@ def _table_md(rows: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
         "moment the radius is reached** (the last sample before settling, `settle_from - 1`) and "
         "node counts **without** the settling nodes; the next table gives the same after "
         "settling. The gain lambda = 0.4 of the scenarios was **chosen to match the paper's node "
-        "counts** (docs/planner.md: 0.4 lands the symmetric 6-feature case near 1,515 nodes), so "
-        "node counts agreeing with the paper is by construction, not a finding.",
+        "counts** (docs/planner.md: over 5 seeds of the symmetric 6-feature case, lambda = 1 "
+        "gave a median of 635 nodes, 0.5 gave 1,243, 0.4 gave 1,675; the paper: 1,515), so node "
+        "counts agreeing with the paper's are by construction, not a finding.",
         "",
         "| nature | feat. | solved / runs | nodes without settling: paper / ours median [range] | "
         "total base reaction [rad]: paper / ours max | joint velocity at the radius [rad/s]: "
