@@ -99,9 +99,9 @@ def _med(xs) -> float:
     return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
 
 
-def _rng(xs) -> tuple[float, float]:
+def _rng(xs) -> list[float]:
     v = _finite(xs)
-    return (min(v), max(v)) if v else (math.nan, math.nan)
+    return [min(v), max(v)] if v else [math.nan, math.nan]
 
 
 def _max(xs) -> float:
@@ -204,7 +204,7 @@ def write_outputs(
     ``out_dir``; also the Markdown to ``report`` (figure links relative to it) when given."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(summary, indent=1, default=str)
+    text = json.dumps(_jsonable(summary), indent=1, default=str)
     atomic_write_bytes(out / "results.json", lambda f: f.write(text.encode()))
     md = markdown(title, intro, sections, summary, ctx)
     for name in ("table.md", "results.md"):
@@ -222,6 +222,17 @@ def write_outputs(
         atomic_write_bytes(rp, lambda f: f.write(md2.encode()))
         written.append(rp)
     return written
+
+
+def _jsonable(d: Any) -> Any:
+    """``d`` with non-finite floats as strings (strict JSON has no inf or nan)."""
+    if isinstance(d, dict):
+        return {k: _jsonable(v) for k, v in d.items()}
+    if isinstance(d, list | tuple):
+        return [_jsonable(v) for v in d]
+    if isinstance(d, float) and not math.isfinite(d):
+        return str(d)
+    return d
 
 
 # -- number formatting (shared by the sections) ---------------------------------------------------
