@@ -268,6 +268,13 @@ def test_reproduce_two_seeds_fastest_row(tmp_path, capsys):
     )
     assert json.loads(capsys.readouterr().out)["rows"][0] == row
     assert read_rows(out / "runs.csv") == done
+    # --report-only: nothing runs; more seeds asked than done: the report covers what is there
+    (out / "table.md").unlink()
+    args = ["reproduce", "--seeds", "5", "--rows", "symmetric:6", "--no-extras", "--out"]
+    assert main([*args, str(out), "--report-only", "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["rows"][0] == row and again["runs"] == len(done)
+    assert (out / "table.md").exists() and read_rows(out / "runs.csv") == done
 
 
 def test_reproduce_interrupted_keeps_what_is_done(tmp_path):

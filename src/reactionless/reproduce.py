@@ -194,6 +194,7 @@ def reproduce(
     resume: bool = False,
     command: str = "",
     report: str | Path | None = None,
+    run: bool = True,
 ) -> Reproduction:
     """Run a suite into ``out_dir`` and write its report.
 
@@ -201,24 +202,36 @@ def reproduce(
     processes writing ``out_dir/runs.csv``; without ``resume`` that file is emptied first, with
     it the runs already there are kept. When ``should_stop`` turns true the workers are
     terminated at once, and the tables of the finished runs are written (no figures).
+    ``run=False`` runs nothing: the report is built from the rows of the spec already in
+    ``out_dir/runs.csv`` (however many seeds they have).
     """
     s = suite(suite_name)
     spec = seed_major(select(load_suite(suite_name, seeds), rows, extras))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    campaign = run_campaign(
-        spec,
-        out / RESULTS,
-        workers=workers,
-        should_stop=should_stop,
-        progress=progress,
-        fresh=not resume,
-    )
+    if run:
+        campaign = run_campaign(
+            spec,
+            out / RESULTS,
+            workers=workers,
+            should_stop=should_stop,
+            progress=progress,
+            fresh=not resume,
+        )
+        keys: Sequence[str] = campaign.keys
+    else:
+        keys = [r.key for r in spec.runs]
     wall = time.perf_counter() - t0
-    done = read_rows(out / RESULTS, campaign.keys)
+    done = read_rows(out / RESULTS, keys)
+    if not run:
+        have = {r.run_key for r in done}
+        keys = [k for k in keys if k in have]
+        campaign = CampaignReport(
+            spec.name, str(out / RESULTS), "none", len(spec.runs), len(keys), 0, keys=tuple(keys)
+        )
     rep = Reproduction(s, spec, campaign, done, {}, wall)
-    n_seeds = seeds if seeds is not None else _seed_count(spec)
+    n_seeds = _seed_count(done)
     worker_s = sum(r.run_time_s or 0.0 for r in done)
     ctx = ReportContext(n_seeds, wall, command, worker_s=worker_s)
     rep.summary, rep.written = write_report(s, done, out, ctx, report, draw=not rep.interrupted)
@@ -245,8 +258,9 @@ def write_report(
     return summary, [out / RESULTS, *written]
 
 
-def _seed_count(spec: CampaignSpec) -> int:
+def _seed_count(rows: Sequence[RunRow]) -> int:
+    """The most seeds any (experiment, scenario, features) of the rows has."""
     seeds: dict[tuple, set[int]] = {}
-    for r in spec.runs:
+    for r in rows:
         seeds.setdefault((r.experiment, r.scenario, r.features), set()).add(r.seed)
     return max((len(v) for v in seeds.values()), default=0)

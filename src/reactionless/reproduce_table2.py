@@ -29,7 +29,8 @@ REMEDY_SUBSTEPS = 4
 
 def intro(ctx: ReportContext) -> list[str]:
     return [
-        f"Regenerate with `{ctx.command}` ({ctx.seeds} seeds per row; the runs took "
+        f"Regenerate with `{ctx.command}` (up to {ctx.seeds} seeds per row: the tables say "
+        "how many runs each figure is over; the runs took "
         f"{ctx.worker_s / 60:.0f} min of worker time in all, on the machine they ran on, which "
         "may have been shared and loaded: times are not benchmarks, see docs/performance.md). "
         "The runs are the campaign `src/reactionless/campaigns/table2.toml` "

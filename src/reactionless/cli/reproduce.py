@@ -56,6 +56,11 @@ def register(sub) -> None:
         action="store_true",
         help="keep the runs already in OUT/runs.csv and do only the others (default: afresh)",
     )
+    rp.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing: rebuild the report from the suite's runs already in OUT/runs.csv",
+    )
     rp.add_argument("--json", action="store_true", help="print one JSON object")
     rp.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     rp.set_defaults(func=run)
@@ -123,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
                 resume=args.resume,
                 command=command,
                 report=args.report,
+                run=not args.report_only,
             )
         finally:
             if bar is not None:
