@@ -288,6 +288,22 @@ def test_a_bad_run_is_an_error_row_not_a_crash(tmp_path):
     assert read_rows(out)[0].nodes is None
 
 
+def test_a_fresh_results_file_forgets_earlier_rows_and_profiles(tmp_path):
+    out = tmp_path / "r.csv"
+    row = run_one("symmetric", 6, 0, {"alpha_deg": 500.0})  # an error row: instant
+    store = ResultsFile(out, columns())
+    store.write(dataclasses.replace(row, run_key="a", profile={"time": [0.0]}))
+    store.close()
+    assert (tmp_path / "r.profiles" / "a.json").exists()
+    kept = ResultsFile(out, columns())
+    assert set(kept.existing) == {"a"}
+    kept.close()
+    fresh = ResultsFile(out, columns(), fresh=True)
+    assert fresh.existing == {}
+    fresh.close()
+    assert read_rows(out) == [] and not list((tmp_path / "r.profiles").glob("*.json"))
+
+
 def test_rows_export_to_parquet_with_their_types(tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
     from reactionless.campaign import to_parquet
