@@ -8,7 +8,9 @@ below 1e5; the image-space RRT keeps ``mu >= 1e5`` all the way and reaches the g
 
 from __future__ import annotations
 
+import math
 import sys
+from dataclasses import replace
 
 import reactionless as rl
 from reactionless.planner import DirectServo
@@ -18,7 +20,8 @@ def main() -> int:
     sc = rl.load_scenario("near-singularity")
     direct = DirectServo(sc.system(), sc.options).run(sc.q_init, sc.desired_features)
     print(f"direct servo: {direct.outcome.status}: {direct.outcome.reason}")
-    plan = rl.ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    opts = replace(sc.options, time_limit=math.inf)  # the iteration budget decides, not the load
+    plan = rl.ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     print(
         f"planner:      {plan.outcome.status}: {plan.outcome.reason}; "
         f"min mu on the path {plan.trajectory.mu.min():.3g} (kg m^2)^3"
