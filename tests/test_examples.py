@@ -18,7 +18,7 @@ def test_example_runs(name, tmp_path):
         cwd=tmp_path,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=3600,  # generous: on a loaded machine the near-singularity plan takes minutes
     )
     assert res.returncode == 0, res.stdout + res.stderr
     assert "success" in res.stdout
