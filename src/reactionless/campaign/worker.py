@@ -149,13 +149,14 @@ def _row(result, sc, opts, verdict, key, ident, profile, t0) -> RunRow:
     from reactionless.metrics import total_base_reaction as reaction
 
     tr, st = result.trajectory, result.stats
-    n_cam = len(sc.mounts)
+    system = sc.system()
+    slices = system.camera_slices()  # each camera's part of the feature vector
     arms = sc.robot.arm_joints
     radius = max(0, tr.settle_from - 1)  # the last sample before settling
 
     def errors(i: int) -> list[float]:
         return per_camera_errors(
-            tr.features[i], result.desired_features, result.feature_scale, n_cam
+            tr.features[i], result.desired_features, result.feature_scale, slices
         )
 
     checks: dict[str, list[float]] = {}
@@ -185,9 +186,9 @@ def _row(result, sc, opts, verdict, key, ident, profile, t0) -> RunRow:
         for i, m in enumerate(sc.mounts)
     )
     end = max(2, tr.settle_from)  # smoothness of the planned part, before settling
-    k = sc.system().per_camera
     sj = smoothness(tr.joint_velocities[:end], tr.dt, DEADBAND)
-    sf = smoothness((tr.feature_velocities * result.feature_scale)[:end, :k], tr.dt, DEADBAND)
+    first = slices[0]  # the first camera's feature rates
+    sf = smoothness((tr.feature_velocities * result.feature_scale)[:end, first], tr.dt, DEADBAND)
     _, ang = tr.base_velocities_world()
     drift = checks.get("executed_attitude_drift")
     solved = result.outcome.status == "success" and verified is not False
@@ -242,6 +243,7 @@ def _profile(result, sc) -> dict[str, Any]:
         "desired": sc.desired_features.tolist(),
         "image": [[m.camera.width, m.camera.height] for m in sc.mounts],
         "cameras": [m.name for m in sc.mounts],
+        "camera_slices": [[sl.start, sl.stop] for sl in system.camera_slices()],
         "arm_joints": [a.tolist() for a in sc.robot.arm_joints],
         "outcome": f"{result.outcome.status}: {result.outcome.reason}",
     }
