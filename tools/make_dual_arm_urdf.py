@@ -3,6 +3,17 @@
 Run ``python tools/make_dual_arm_urdf.py`` to rewrite ``src/reactionless/robot/data/*.urdf``,
 ``--check`` to verify the committed files are what this script produces (the tests do that).
 Every kinematic choice the paper leaves open is documented in ``docs/model.md``.
+
+Variants (``reactionless.robot.BUILTIN_VARIANTS``):
+
+- ``table1``: Table I as printed, each link's ``(Ixx, Iyy, Izz)`` in our link frame, whose z axis
+  runs along the link.
+- ``table1-dh``: the other reading of Table I. Its inertia pattern (link 4: ``(0.1, 115.8, 115.8)``,
+  small about x) fits a frame with **x along the link**, as in Denavit-Hartenberg frames. Mapping
+  that frame's ``(x, y, z)`` onto ours ``(z, x, y)`` (a proper rotation: the link axis x onto our
+  z, the DH joint axis z onto our pitch axis y) gives our ``(Ixx, Iyy, Izz) = (Iyy, Izz, Ixx)`` of
+  the table. Masses, lengths and axes unchanged.
+- ``physical``: the nearest physically valid inertias and a camera mass on link 7.
 """
 
 from __future__ import annotations
@@ -31,6 +42,8 @@ LINK_INERTIA = (
     (0.0, 0.0, 0.0),
     (0.0, 0.0, 0.0),
 )
+#: The variants this script writes, one URDF each: ``dual_arm_<variant>.urdf``.
+VARIANTS = ("table1", "physical", "table1-dh")
 # Alternating roll/pitch pattern along the chain: roll about the link axis z, pitch about y.
 AXES = ("z", "y", "z", "y", "z", "y", "z")
 AXIS_VEC = {"z": "0 0 1", "y": "0 1 0"}
@@ -93,9 +106,16 @@ def _visual(length: float, radius: float, color: str) -> str:
     )
 
 
+def dh_reading(inertia: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Table I's ``(Ixx, Iyy, Izz)`` read in a frame with x along the link (DH style), expressed
+    in our link frame (z along the link, y the pitch axis): ``(Iyy, Izz, Ixx)``."""
+    ixx, iyy, izz = inertia
+    return (iyy, izz, ixx)
+
+
 def make_urdf(variant: str) -> str:
-    """URDF text of the dual-arm robot; ``variant`` is ``"table1"`` or ``"physical"``."""
-    if variant not in ("table1", "physical"):
+    """URDF text of the dual-arm robot; ``variant`` is one of :data:`VARIANTS`."""
+    if variant not in VARIANTS:
         raise ValueError(variant)
     phys = variant == "physical"
     h = BASE_SIZE / 2
@@ -142,6 +162,8 @@ def make_urdf(variant: str) -> str:
             )
             mass = LINK_MASS[i]
             inertia = LINK_INERTIA[i]
+            if variant == "table1-dh":
+                inertia = dh_reading(inertia)
             com = LINK_LENGTH / 2
             if phys:
                 if i == 6:
@@ -179,7 +201,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true", help="compare instead of writing")
     args = ap.parse_args(argv)
     bad = 0
-    for variant in ("table1", "physical"):
+    if args.check:
+        stale = sorted(
+            p.name for p in DATA.glob("dual_arm_*.urdf") if p.stem[9:] not in VARIANTS
+        )
+        if stale:
+            print(f"{DATA} holds URDFs this script does not write: {', '.join(stale)}")
+            bad = 1
+    for variant in VARIANTS:
         path = DATA / f"dual_arm_{variant}.urdf"
         text = make_urdf(variant)
         if args.check:

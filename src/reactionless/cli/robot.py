@@ -20,9 +20,9 @@ def register(sub) -> None:
     )
     r.add_argument(
         "--variant",
-        choices=["table1", "physical"],
-        default="table1",
-        help="Table I as printed (default) or the physically consistent variant",
+        default="table1",  # checked against robot.BUILTIN_VARIANTS (imports pinocchio)
+        help="table1: Table I as printed (default); physical: physically consistent; "
+        "table1-dh: Table I's inertias read with x along the link (docs/model.md)",
     )
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--urdf", action="store_true", help="print the URDF text instead")
@@ -33,9 +33,14 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from reactionless.robot import FreeFloatingRobot, builtin_urdf
+    from reactionless.errors import ModelError
+    from reactionless.robot import BUILTIN_VARIANTS, FreeFloatingRobot, builtin_urdf
     from reactionless.scenario import load_scenario
 
+    if args.variant not in BUILTIN_VARIANTS:
+        raise ModelError(
+            f"--variant: expected one of {', '.join(BUILTIN_VARIANTS)}, got {args.variant!r}"
+        )
     if args.urdf:
         sys.stdout.write(builtin_urdf(args.variant))
         return EXIT_OK
@@ -90,7 +95,11 @@ def run(args: argparse.Namespace) -> int:
         f"{fmt(max(info['base_block_eigenvalues']))}, condition {info['cond_base_block']:.3g}",
         f"coupling I~_bm   condition {info['cond_coupling_inertia']:.3g}",
         f"full mass matrix smallest eigenvalue {info['min_eig_full_mass_matrix']:.3g}"
-        + ("  (singular: Table I has a massless link 7)" if args.variant == "table1" else ""),
+        + (
+            "  (singular: Table I has a massless link 7)"
+            if info["min_eig_full_mass_matrix"] < 1e-9
+            else ""
+        ),
         "at home, symmetric-scenario targets:",
     ]
     for nf, d in mus.items():

@@ -37,8 +37,9 @@ from reactionless.errors import (
 
 __all__ = ["FreeFloatingRobot", "RobotState", "BUILTIN_VARIANTS", "DUAL_ARM_CAMERAS"]
 
-#: Built-in robots: the paper's Table I model and a physically consistent variant.
-BUILTIN_VARIANTS = ("table1", "physical")
+#: Built-in robots: the paper's Table I model (inertias with z along the link), a physically
+#: consistent variant, and Table I's other reading (x along the link, DH style; docs/model.md).
+BUILTIN_VARIANTS = ("table1", "physical", "table1-dh")
 #: Camera frames (URDF links) of the built-in dual-arm robot, arm 1 first.
 DUAL_ARM_CAMERAS = ("arm1_camera", "arm2_camera")
 #: Home joint angles of one built-in arm [rad]: pitch joints 2, 4, 6 bent by 30 degrees towards +x,
@@ -152,8 +153,9 @@ class FreeFloatingRobot:
     # -- construction -------------------------------------------------------------------------
     @classmethod
     def builtin(cls, variant: str = "table1") -> FreeFloatingRobot:
-        """The paper's 14-DoF dual-arm robot: ``"table1"`` (Table I as printed) or
-        ``"physical"`` (nearest valid inertias and a camera mass on link 7)."""
+        """The paper's 14-DoF dual-arm robot: ``"table1"`` (Table I as printed),
+        ``"physical"`` (nearest valid inertias and a camera mass on link 7) or ``"table1-dh"``
+        (Table I's inertias read with x along the link)."""
         if variant not in BUILTIN_VARIANTS:
             raise ModelError(f"unknown robot variant {variant!r}; choose one of {BUILTIN_VARIANTS}")
         text = builtin_urdf(variant)
@@ -344,7 +346,7 @@ def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def builtin_urdf(variant: str = "table1") -> str:
-    """URDF text of a built-in dual-arm variant (``"table1"`` or ``"physical"``)."""
+    """URDF text of a built-in dual-arm variant (one of :data:`BUILTIN_VARIANTS`)."""
     if variant not in BUILTIN_VARIANTS:
         raise ModelError(f"unknown robot variant {variant!r}; choose one of {BUILTIN_VARIANTS}")
     return (resources.files("reactionless.robot") / "data" / f"dual_arm_{variant}.urdf").read_text()
