@@ -55,3 +55,42 @@ class Constraints:
         if law.mu < self.options.mu_min or not law.regular:
             return "singularity"
         return None
+
+    def describe(self, st: SystemState, cause: str) -> str:
+        """``cause`` (one of :data:`CAUSES`, as :meth:`check` names it at ``st``) in words, with
+        the numbers behind it: the joint and its limits, the camera and the corner [px], or
+        ``mu`` [(kg m^2)^3] and its bound ``mu_min``."""
+        label = f"{cause.replace('_', ' ')} constraint violated"
+        if cause == "joint_limit":
+            theta = st.robot.q[7:]
+            bad = (theta < self.lower) | (theta > self.upper)
+            if bad.any():
+                j = int(np.argmax(bad))
+                name = self.system.robot.joint_names[j]
+                return (
+                    f"{label} (joint {name!r} at {theta[j]:.6g} rad, allowed "
+                    f"[{self.lower[j]:.6g}, {self.upper[j]:.6g}])"
+                )
+        elif cause == "field_of_view":
+            for m, (lo, hi), o in zip(self.system.mounts, self._fov, st.observations, strict=True):
+                c = o.corners_px
+                out = ~(((c >= lo) & (c <= hi)).all(axis=1))
+                if not o.in_front:
+                    return f"{label} (camera {m.name!r}: target behind the camera)"
+                if out.any():
+                    i = int(np.argmax(out))
+                    return (
+                        f"{label} (camera {m.name!r}: corner {i} at ({c[i, 0]:.1f}, "
+                        f"{c[i, 1]:.1f}) px, allowed [{lo[0]:g}, {hi[0]:g}] x "
+                        f"[{lo[1]:g}, {hi[1]:g}])"
+                    )
+        elif cause == "singularity":
+            law = st.law
+            mu = f"mu = {law.mu:.4g} (kg m^2)^3"
+            if law.mu < self.options.mu_min:
+                return f"{label} ({mu} below mu_min = {self.options.mu_min:.4g})"
+            return (
+                f"{label} (the law is singular: rank of J1 {law.primary_rank} of "
+                f"{self.system.m}, of the reactionless task {law.secondary_rank} of 3; {mu})"
+            )
+        return label

@@ -77,7 +77,7 @@ class DirectServo:
         k = 0
         if cause0:
             outcome = Outcome(
-                "failure", f"invalid start: {cause0.replace('_', ' ')} constraint violated"
+                "failure", f"invalid start: {self.constraints.describe(st, cause0)}"
             )
         while outcome is None:
             err = S * (st.features - s_d)

@@ -100,7 +100,7 @@ class ImageSpaceRRT:
         else:
             root_state = st0
             bad = self.check(st0)
-            reason = f"invalid start: {bad.replace('_', ' ')} constraint violated" if bad else ""
+            reason = f"invalid start: {self.constraints.describe(st0, bad)}" if bad else ""
         if root_state is None or reason:
             if root_state is None:
                 return self._trivial(q_init, s_d, S, Outcome("failure", reason), t0, seed_value)

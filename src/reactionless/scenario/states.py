@@ -70,9 +70,10 @@ def _check_start(
             f"the reactionless law is singular at the start (rank of J1 {st.law.primary_rank} "
             f"of {system.m}, of the reactionless task {st.law.secondary_rank} of 3)",
         )
-    cause = Constraints(system, options).check(st)
+    constraints = Constraints(system, options)
+    cause = constraints.check(st)
     if cause:  # the planner's own test, should a check above ever miss a case
-        raise c.fail("initial", f"{cause.replace('_', ' ')} constraint violated at the start")
+        raise c.fail("initial", f"{constraints.describe(st, cause)} at the start")
 
 
 def desired_section(
