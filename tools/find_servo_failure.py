@@ -2,16 +2,29 @@
 
 Run ``python tools/find_servo_failure.py`` (``--help`` for the knobs). Candidates are the
 ``symmetric`` scenario with random joint offsets: the start ``home + U(-a_init, a_init)`` per
-joint, the goal ``start + U(-a_goal, a_goal)``, candidate ``k`` drawn from
-``numpy.random.default_rng([seed, k])``. A candidate is kept when
+joint, the goal ``start + U(-a_goal, a_goal)``; candidate ``k`` is goal ``j = k % goals`` of start
+``i = k // goals``, drawn from ``numpy.random.default_rng([seed, i])`` and
+``default_rng([seed, i, j])``. A candidate is kept when
 
-1. the scenario loads (start and goal fully in view, start above the singularity bound);
-2. the direct servo (``reactionless servo``) fails on the field of view *early and clearly*: the
-   scaled feature error left at the failure is at least ``--left`` (default 2/3) of the initial
-   one, i.e. the servo did less than a third of its motion, and at least ``--far`` px
-   (default 50) in some camera;
+1. the scenario loads (start and goal fully in view, start above the singularity bound) and a
+   target corner is within ``--border`` px (40) of its image border at the start;
+2. the direct servo (``reactionless servo``) fails on the field of view early and clearly: the
+   scaled feature error left at the failure is at least ``--left`` (0.15) of the initial one and
+   at least ``--far`` px (25) in some camera;
 3. the planner (``reactionless plan``) succeeds and its plan passes ``verify`` for every seed in
    ``--plan-seeds`` (screening: 0-2).
+
+Status (no scenario shipped yet): with the defaults, candidates 51, 1295, 1608 and 1925 pass
+steps 1-2 (candidate 51: field of view at t = 4.1 s, 31.9 / 27.5 px left of 163.7 / 140.9 px),
+but the planner exhausts its 20000 iterations on 51 (seeds 0, 1), 1295 and 1925 (seed 0): in
+all of them a goal corner lies 2.7-6 px inside the border, and the planner cannot approach it
+either. Stricter criteria found nothing: among the first 2000 candidates no field-of-view
+failure leaves more than 0.21 of the error. What the 6 features leave free (image rotation,
+perspective) moves little on this robot (an idle arm's camera corners drift by at most ~7 px
+while the other arm servos), so the servo leaves the view only where a corner runs close to the
+border. Goals that ask 10 features for a large image rotation fail at once, but on the
+singularity bound in the continuous limit (dt = 0.01 s), and the planner failed on the one
+tried (0.6 rad, seed 0).
 
 Each kept candidate is printed as one JSON line (numbers rounded as the scenario file would hold
 them); ``--write FILE`` writes the first one as a scenario file. Library code only: the numbers
@@ -100,15 +113,15 @@ def plan_verified(sc: Scenario, seed: int) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--seed", type=int, default=0, help="search seed (default 0)")
-    ap.add_argument("--candidates", type=int, default=400, help="candidates to try (400)")
-    ap.add_argument("--a-init", type=float, default=0.03, help="start offset bound [rad] (0.03)")
+    ap.add_argument("--candidates", type=int, default=2000, help="candidates to try (2000)")
+    ap.add_argument("--a-init", type=float, default=0.05, help="start offset bound [rad] (0.05)")
     ap.add_argument("--a-goal", type=float, default=0.06, help="goal offset bound [rad] (0.06)")
     ap.add_argument("--goals", type=int, default=20, help="goals per start (20)")
     ap.add_argument(
         "--border", type=float, default=40.0, help="a start corner within this of the border [px]"
     )
-    ap.add_argument("--left", type=float, default=2 / 3, help="error fraction left (2/3)")
-    ap.add_argument("--far", type=float, default=50.0, help="px from the goal at failure (50)")
+    ap.add_argument("--left", type=float, default=0.15, help="error fraction left (0.15)")
+    ap.add_argument("--far", type=float, default=25.0, help="px from the goal at failure (25)")
     ap.add_argument("--plan-seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--stop", type=int, default=1, help="stop after this many finds (1)")
     ap.add_argument("--write", metavar="TOML", help="write the first find as a scenario file")
