@@ -72,6 +72,13 @@ def scenario_arguments(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--figures", metavar="DIR", help="also draw the paper's figures into DIR")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    p.add_argument(
+        "--preset",
+        default=None,
+        metavar="NAME",
+        help="planner preset (paper or default) under the scenario's other [planner] keys "
+        "(default: the scenario's 'preset', else default; docs/planner.md, Presets)",
+    )
 
 
 def check_arguments(args: argparse.Namespace) -> None:
@@ -98,6 +105,11 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
         check_folder(Path(args.figures), "--figures")
     sc = load_scenario(args.scenario, features=args.features)
     opts = sc.options
+    if args.preset is not None:  # the preset first, the file's other keys over it
+        from reactionless.planner import PlannerOptions
+
+        table = {k: v for k, v in sc.data.get("planner", {}).items() if k != "preset"}
+        opts = PlannerOptions.from_dict(table, preset=args.preset)
     over = {}
     if args.max_iterations is not None:
         over["max_iterations"] = args.max_iterations

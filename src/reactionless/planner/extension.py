@@ -9,6 +9,7 @@ planner's extension of a node.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +77,8 @@ def integrate_step(
     dt: float,
     substeps: int = 1,
     reference: np.ndarray | None = None,
+    extra: np.ndarray | None = None,
+    extra_at: Callable[[SystemState], np.ndarray | None] | None = None,
 ) -> Step:
     """Integrate ``dt`` [s] from ``q_p`` holding the raw feature rate ``sdot``.
 
@@ -85,6 +88,9 @@ def integrate_step(
     or with the ``cause`` when a constraint or the numerics fail on the way.
     ``reference``: the raw features at ``q_p``, against which orientation features are unwrapped
     (each substep against the previous one), so that they stay continuous along the motion.
+    ``extra`` (nv,) is a velocity added to the first part (the planner's self-motion,
+    ``planner/steering.py``) and ``extra_at(state)`` the one added to each later part,
+    evaluated at its start.
     """
     h = dt / substeps
     q = q_p
@@ -95,6 +101,9 @@ def integrate_step(
             J_r, B_r = st_k.law.J_r, st_k.B_r
             reference = st_k.features
         v = reactionless_velocity(J_r, B_r, sdot)
+        add = extra if k == 0 else (extra_at(rows[-1].state) if extra_at is not None else None)
+        if add is not None:
+            v = v + add
         if not np.all(np.isfinite(v)):
             return Step(cause="numerical")
         q = system.robot.integrate(q, v, h)

@@ -8,9 +8,19 @@ from typing import Any, Literal
 
 from reactionless.errors import OptionsError
 
-__all__ = ["PlannerOptions"]
+__all__ = ["PlannerOptions", "PRESETS", "DEFAULT_PRESET"]
 
 FeatureUpdate = Literal["measured", "integrated"]
+
+#: Named sets of option values (docs/planner.md, "Presets"); every other option keeps the
+#: dataclass default. ``paper`` is Algorithm 1 with the existing remedies (the dataclass defaults
+#: themselves); ``default`` adds the hard-goal methods of issue 10 and a faster gain.
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "default": {"gain": 1.0, "max_joint_rate": 0.1, "connect_steps": 500, "mu_climb": 0.3},
+}
+#: The preset of a scenario whose ``[planner]`` table names none.
+DEFAULT_PRESET = "default"
 
 
 @dataclass(frozen=True)
@@ -21,7 +31,12 @@ class PlannerOptions:
     pixels, the area divided by ``2 sqrt(a_d)`` (so that one unit is about one pixel of change of
     the target's side length). Rates are in scaled units per second.
 
+    ``PlannerOptions()`` is the ``paper`` preset; :meth:`from_preset` and a ``preset`` key in
+    :meth:`from_dict` start from a named set of :data:`PRESETS` instead.
+
     Attributes:
+        preset: the preset the values started from (a label recorded in plan files; the values
+            are what counts).
         goal_bias_period: ``k``: every k-th iteration the random goal is ``s_d`` (paper: 20).
         radius: ``r``: stop when ``|s_new - s_d| < r`` [scaled px] (paper: 1).
         alpha_deg: half angle of the direction-criterion cone (eq. 1) [deg], in (0, 180].
@@ -51,8 +66,23 @@ class PlannerOptions:
             [rad/s] ...
         settle_error: ... and the scaled feature error is below this [scaled px].
         settle_max_steps: at most this many settling steps.
+        max_joint_rate: bound of the weak-direction filter of the feature velocity
+            (:func:`reactionless.planner.steering.filter_weak`) [rad/s]: when the reactionless
+            law would need a joint-rate norm above it, the components of the feature velocity
+            along the map's weak directions are attenuated (damped least squares) until it does
+            not. 0 disables it (the paper).
+        connect_steps: after every new node, continue goal-directed extensions from it towards
+            ``s_d`` (the local planner of eq. 3 with ``s_r = s_d``) for at most this many steps,
+            while each step brings the tree closer to the goal (RRT-Connect's greedy "connect";
+            every step counts as an iteration). 0 disables it (the paper).
+        mu_climb: rate [rad/s] of the self-motion that raises ``mu`` (the one joint direction
+            that changes neither the image nor the base attitude;
+            :func:`reactionless.planner.steering.climb_velocity`), added to every extension
+            from a node whose ``mu`` is below ``2 mu_min`` (full rate at ``mu_min``). 0 disables
+            it (the paper).
     """
 
+    preset: str = "paper"
     goal_bias_period: int = 20
     radius: float = 1.0
     alpha_deg: float = 60.0
@@ -73,6 +103,9 @@ class PlannerOptions:
     settle_joint_velocity: float = 1e-4
     settle_error: float = 0.1
     settle_max_steps: int = 2000
+    max_joint_rate: float = 0.0
+    connect_steps: int = 0
+    mu_climb: float = 0.0
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -83,6 +116,7 @@ class PlannerOptions:
             v = getattr(self, f.name)
             if isinstance(v, float) and math.isnan(v):
                 raise OptionsError(f"planner option {f.name} is NaN")
+        need(self.preset in PRESETS, "preset", f"expected one of {', '.join(map(repr, PRESETS))}")
         need(
             _is_int(self.goal_bias_period) and self.goal_bias_period >= 1,
             "goal_bias_period",
@@ -143,6 +177,23 @@ class PlannerOptions:
             "settle_max_steps",
             "expected an integer >= 0",
         )
+        need(
+            _num(self.max_joint_rate)
+            and math.isfinite(self.max_joint_rate)
+            and self.max_joint_rate >= 0,
+            "max_joint_rate",
+            "expected a finite number >= 0 [rad/s]",
+        )
+        need(
+            _num(self.mu_climb) and math.isfinite(self.mu_climb) and self.mu_climb >= 0,
+            "mu_climb",
+            "expected a finite number >= 0 [rad/s]",
+        )
+        need(
+            _is_int(self.connect_steps) and self.connect_steps >= 0,
+            "connect_steps",
+            "expected an integer >= 0",
+        )
 
     @property
     def alpha(self) -> float:
@@ -157,8 +208,17 @@ class PlannerOptions:
         return d
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> PlannerOptions:
-        """Build from a mapping (a scenario's ``[planner]`` table); unknown keys are an error."""
+    def from_preset(cls, name: str, **overrides: Any) -> PlannerOptions:
+        """The options of preset ``name`` (a key of :data:`PRESETS`), then ``overrides``."""
+        return cls.from_dict({"preset": name, **overrides})
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], preset: str | None = None) -> PlannerOptions:
+        """Build from a mapping (a scenario's ``[planner]`` table); unknown keys are an error.
+
+        The values of the preset named by ``preset`` (else by the mapping's ``preset`` key, else
+        none: the dataclass defaults) come first, the mapping's other keys over them.
+        """
         import difflib
 
         names = [f.name for f in fields(cls)]
@@ -168,6 +228,16 @@ class PlannerOptions:
                 hint = f"; did you mean {close[0]!r}?" if close else ""
                 raise OptionsError(f"unknown planner option {key!r}{hint}")
         kw = dict(data)
+        if preset is not None:
+            kw["preset"] = preset
+        name = kw.get("preset")
+        if name is not None:
+            if not isinstance(name, str) or name not in PRESETS:
+                raise OptionsError(
+                    f"planner option preset = {name!r}: expected one of "
+                    f"{', '.join(map(repr, PRESETS))}"
+                )
+            kw = {**PRESETS[name], **kw}
         if kw.get("time_limit", 0) is None:
             kw["time_limit"] = math.inf
         for f in fields(cls):

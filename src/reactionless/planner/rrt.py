@@ -26,11 +26,15 @@ from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
 from reactionless.planner.sampling import FeatureSampler
+from reactionless.planner.steering import climb_velocity, filter_weak
 from reactionless.planner.tree import Tree
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
 
 __all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES"]
+
+#: The self-motion climb fades out quadratically within this distance of the goal [scaled px].
+CLIMB_FADE = 2.0
 
 REJECTION_CAUSES = ("joint_limit", "singularity", "field_of_view", "numerical", "no_parent")
 
@@ -82,8 +86,9 @@ class ImageSpaceRRT:
         s_d = np.asarray(s_d, dtype=float)
         S = feature_scale(s_d, sys_.specs)
         z_d = S * s_d
+        self._S, self._z_d = S, z_d  # the goal of this plan (the climb fades near it)
         rej = dict.fromkeys(REJECTION_CAUSES, 0)
-        counters = {"root_only": 0, "goal": 0, "settle": 0}
+        counters = {"root_only": 0, "goal": 0, "settle": 0, "connect": 0}
         tree = Tree(sys_.m, robot.nq, robot.n_joints)
 
         def finish(outcome: Outcome, last: int, iterations: int) -> PlanResult:
@@ -113,7 +118,16 @@ class ImageSpaceRRT:
                 -1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu
             )
             return finish(Outcome("failure", "invalid goal: desired features must be finite"), 0, 0)
-        tree.add(-1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu)
+        tree.add(
+            -1,
+            S * st0.features,
+            np.zeros(sys_.m),
+            st0.robot.q,
+            st0.law.J_r,
+            st0.B_r,
+            st0.mu,
+            climb=self._climb(st0),
+        )
         sampler = FeatureSampler(
             [m.camera for m in sys_.mounts],
             list(st0.observations),
@@ -169,6 +183,20 @@ class ImageSpaceRRT:
                 continue
             node = ext.node
             d = float(np.linalg.norm(tree.z[node] - z_d))
+            if o.connect_steps > 0 and d >= o.radius:
+                steps = min(o.connect_steps, o.max_iterations - it)
+                start, d0 = node, d
+                node, d, used = self._connect(tree, start, d0, z_d, S, rej, steps)
+                if d >= o.radius and o.max_joint_rate > 0 and used < steps:
+                    # the filtered chain stalled: the same start with the speed-bounded law
+                    node2, d2, used2 = self._connect(
+                        tree, start, d0, z_d, S, rej, steps - used, "scale"
+                    )
+                    used += used2
+                    if d2 < d:
+                        node, d = node2, d2
+                it += used
+                counters["connect"] += used
             if d < best_d:
                 best, best_d = node, d
             if d < o.radius:
@@ -185,18 +213,34 @@ class ImageSpaceRRT:
         assert outcome is not None
         return finish(outcome, best, it)
 
-    def _step(self, q_p, J_r, B_r, sdot, s_p) -> Step:
+    def _step(self, q_p, J_r, B_r, sdot, s_p, climb=None) -> Step:
         o = self.options
+        at = self._climb if o.mu_climb > 0 else None
         return integrate_step(
-            self.system, self.constraints, q_p, J_r, B_r, sdot, o.dt, o.substeps, s_p
+            self.system, self.constraints, q_p, J_r, B_r, sdot, o.dt, o.substeps, s_p, climb, at
         )
 
-    def _extend(self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray) -> Extension:
+    def _climb(self, st: SystemState) -> np.ndarray | None:
+        """The self-motion velocity added to extensions from ``st`` (option ``mu_climb``),
+        faded out near the goal (so the plan still ends at rest)."""
+        o = self.options
+        if o.mu_climb <= 0:
+            return None
+        e = float(np.linalg.norm(self._S * st.features - self._z_d))
+        rate = o.mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
+        return climb_velocity(self.system, st, rate, o.mu_min)
+
+    def _extend(
+        self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray, mode: str = "filter"
+    ) -> Extension:
         """Extend the tree from node ``p`` towards ``z_r``: the local planner (eq. 3), one
         integrated step, and the new node when every constraint holds."""
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, o.gain, o.beta, o.a_bound)
-        step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S)
+        if o.max_joint_rate > 0:
+            zdot = filter_weak(zdot, tree.J_r[p], S, o.max_joint_rate, mode)
+        climb = tree.climb[p] if o.mu_climb > 0 else None
+        step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S, climb)
         if not step.ok:
             return Extension(cause=step.cause)
         q_new, st = step.end.q, step.end.state
@@ -204,7 +248,42 @@ class ImageSpaceRRT:
         z_int = tree.z[p] + zdot * o.dt
         z_store = z_meas if o.feature_update == "measured" else z_int
         drift = float(np.linalg.norm(z_int - z_meas))
-        return Extension(tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift))
+        node = tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift, self._climb(st))
+        return Extension(node)
+
+    def _connect(
+        self,
+        tree: Tree,
+        node: int,
+        d: float,
+        z_d: np.ndarray,
+        S: np.ndarray,
+        rej: dict,
+        steps: int,
+        mode: str = "filter",
+    ) -> tuple[int, float, int]:
+        """Greedy goal-directed chain from a new node (option ``connect_steps``): extend towards
+        ``s_d`` while every step brings the chain closer to it, at most ``steps`` times.
+        Returns the chain's last node, its distance to ``s_d`` and the extensions tried."""
+        limit = self.options.goal_extensions_per_node
+        used = 0
+        first = True
+        while used < steps and d >= self.options.radius:
+            # the start node may host one chain per mode; chain nodes one goal extension each
+            if not first and limit > 0 and tree.goal_ext[node] >= limit:
+                break
+            first = False
+            tree.goal_ext[node] += 1
+            used += 1
+            ext = self._extend(tree, node, z_d, S, mode)
+            if not ext.ok:
+                rej[ext.cause] += 1
+                break
+            d_new = float(np.linalg.norm(tree.z[ext.node] - z_d))
+            if d_new >= d:  # kept in the tree, but the chain stops
+                break
+            node, d = ext.node, d_new
+        return node, d, used
 
     def _settle(
         self,
@@ -261,10 +340,12 @@ class ImageSpaceRRT:
             i, p = path[row], tree.parent[path[row]]
             sdot = tree.zdot[i] / S
             steps: list[tuple[np.ndarray, np.ndarray, SystemState | None]]
+            climb = tree.climb[p] if self.options.mu_climb > 0 else None
             if n == 1:
-                steps = [(tree.q[i], reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot), None)]
+                v = reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot)
+                steps = [(tree.q[i], v if climb is None else v + climb, None)]
             else:
-                step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot, tree.z[p] / S)
+                step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot, tree.z[p] / S, climb)
                 assert step.ok and np.array_equal(step.end.q, tree.q[i])
                 steps = [(r.q, r.v, r.state) for r in step.rows]
             for k, (q, v, st) in enumerate(steps):

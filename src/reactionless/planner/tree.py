@@ -74,6 +74,7 @@ class Tree:
         self.B_r = _Blocked((6, m))  # base twist (base frame) per unit raw feature rate
         self.mu = _Blocked(())  # singularity index at q
         self.drift = _Blocked(())  # |integrated - measured| features at the node [scaled px]
+        self.climb = _Blocked((nq - 1,))  # self-motion velocity added to extensions from it
 
     def _alloc(self, cap: int) -> None:
         m = self.m
@@ -106,12 +107,13 @@ class Tree:
         B_r: np.ndarray,
         mu: float,
         drift: float = 0.0,
+        climb: np.ndarray | None = None,
     ) -> int:
         """Append a node and return its index."""
         if self.size == self._cap:
             self._alloc(2 * self._cap)
         i = self.size
-        for arr in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift):
+        for arr in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift, self.climb):
             arr.ensure(i + 1)
         self.z[i] = z
         self.zdot[i] = zdot
@@ -120,6 +122,7 @@ class Tree:
         self.B_r[i] = B_r
         self.mu[i] = mu
         self.drift[i] = drift
+        self.climb[i] = 0.0 if climb is None else climb
         self.parent[i] = parent
         self.goal_ext[i] = 0
         d_p = z - self.z[parent] if parent >= 0 else np.zeros_like(z)
@@ -147,7 +150,8 @@ class Tree:
         """Memory held per node [bytes] (allocated storage divided by the nodes held)."""
         flat = sum(getattr(self, k).nbytes for k in ("z", "u", "uc", "parent", "goal_ext", "free"))
         blocked = sum(
-            a.nbytes for a in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift)
+            a.nbytes
+            for a in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift, self.climb)
         )
         return (flat + blocked) / max(1, self.size)
 
@@ -159,6 +163,7 @@ class Tree:
             self.J_r.blocks.clear()
             self.B_r.blocks.clear()
             self.drift.blocks.clear()
+            self.climb.blocks.clear()
         out = {"tree_parent": self.parent[:k], "tree_features": self.z[:k]}
         for key, arr in (
             ("tree_feature_velocities", self.zdot),

@@ -33,10 +33,20 @@ __all__ = [
 ]
 
 
-def builtin_scenarios() -> list[str]:
-    """Names of the scenarios shipped with the package."""
+#: Shipped scenario suites beside the top-level scenarios (``scenarios/<suite>/*.toml``).
+SUITES = ("hard",)
+
+
+def builtin_scenarios(suite: str | None = None) -> list[str]:
+    """Names of the scenarios shipped with the package; with ``suite`` (one of
+    :data:`SUITES`) those of that suite, named ``"<suite>/<name>"``."""
     root = resources.files("reactionless") / "scenarios"
-    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
+    prefix = ""
+    if suite is not None:
+        if suite not in SUITES:
+            raise ScenarioError(f"no scenario suite {suite!r}; expected one of {', '.join(SUITES)}")
+        root, prefix = root / suite, f"{suite}/"
+    return sorted(prefix + p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
 
 
 def scenario_text(name_or_path: str) -> tuple[str, str, Path | None]:
@@ -44,7 +54,9 @@ def scenario_text(name_or_path: str) -> tuple[str, str, Path | None]:
     if not isinstance(name_or_path, str | Path) or not str(name_or_path):
         raise ScenarioError(f"expected a scenario name or a file path, got {name_or_path!r}")
     name_or_path = str(name_or_path)
-    if name_or_path in builtin_scenarios():
+    if name_or_path in builtin_scenarios() or any(
+        name_or_path in builtin_scenarios(s) for s in SUITES
+    ):
         text = (resources.files("reactionless") / "scenarios" / f"{name_or_path}.toml").read_text()
         return text, f"builtin:{name_or_path}", None
     p = Path(name_or_path)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from reactionless.errors import ReactionlessError, ScenarioError, one_line
-from reactionless.planner.options import PlannerOptions
+from reactionless.planner.options import DEFAULT_PRESET, PlannerOptions
 from reactionless.robot import FreeFloatingRobot
 from reactionless.scenario.cameras import camera_features, camera_tables, cameras_section
 from reactionless.scenario.fields import LAW_KEYS, TOP_KEYS, Fields, show
@@ -133,6 +133,7 @@ def planner_section(c: Fields, table: Any) -> PlannerOptions:
         except (TypeError, ValueError, OverflowError) as exc:
             raise c.fail(key, f"invalid value {show(v)}") from exc
     try:
-        return PlannerOptions.from_dict(dict(pt))
+        # a table naming no preset starts from the default preset (docs/planner.md, Presets)
+        return PlannerOptions.from_dict({"preset": DEFAULT_PRESET, **pt})
     except ReactionlessError as exc:
         raise c.fail("planner", one_line(exc)) from exc

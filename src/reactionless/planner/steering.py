@@ -1,0 +1,135 @@
+"""Steering aids for hard goals (issue 10): the weak-direction filter of the feature velocity,
+and the climb of the singularity index along the self-motion.
+
+With 10 features the centroid, area and corner of a camera's target are nearly redundant (area
+and corner offset both measure depth; see ``planner/sampling.py``), so the reactionless map
+``J_r`` (eq. 7) has directions in feature space that cost joint rates 10^3-10^4 times larger
+than the others: an error along them (typically a roll about the optical axis, seen through the
+corner, or an area change that the corner offset contradicts to first order) makes the law of
+eq. 3 command rates of several rad/s and the very next step leaves the image or crosses
+``mu_min``. The filter keeps the exact reactionless law but asks it for a feature velocity whose
+weak components are attenuated like a damped least-squares solution:
+
+    J_r diag(1/S) = U Sigma V^T,    z_dot_f = V diag(sigma0^2 / (sigma0^2 + sigma_i^2)) V^T z_dot
+
+in scaled feature units (``S``, see :func:`reactionless.vision.feature_scale`), so the joint
+rates ``J_r (z_dot_f / S)`` have components ``sigma_i sigma0^2 / (sigma0^2 + sigma_i^2) <=
+sigma0 / 2`` [rad/s per scaled px/s] along every weak direction; ``sigma0`` is chosen per
+step, just small enough that the joint-rate norm stays within a bound (no filtering at all when
+the law's rates are already within it, so the last mile converges at the law's own rate).
+The robot still realises ``z_dot_f`` exactly and without base rotation (it is a feature
+velocity like any other); what changes is only which feature velocity the planner asks for.
+The weak components are not dropped, only slowed, and as the motion proceeds the nonlinear
+geometry moves the remaining error out of them, so a goal-directed chain still converges.
+
+The filter moves along the strong directions first; some goals (an area change that costs
+``mu``) need the weak components moved all along the way, which the ``"scale"`` mode does: the
+feature velocity keeps its direction (the straight image path of the law) and only its speed
+is bounded, so the linearisation stays accurate. The planner's connect chains try both.
+
+The image fixes the configuration only up to a self-motion: with 10 features and two 7-joint
+arms, ``[J1; I~_bm]`` is 13 x 14, so one joint direction changes neither the image nor the base
+attitude. Which configuration a path ends in depends on the path, and a tree that reaches the
+goal image through low-``mu`` configurations stalls against the ``mu_min`` wall even though the
+same image is seen from configurations with a much larger ``mu``. :func:`climb_velocity` adds a
+motion along that self-motion that raises ``mu`` (gradient projection in the null space, the
+classic singularity-avoidance use of redundancy) whenever ``mu`` comes near ``mu_min``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from reactionless.errors import NumericalError
+from reactionless.servo import EyeInHandSystem, SystemState
+
+__all__ = ["filter_weak", "self_motion", "climb_velocity", "CLIMB_BAND"]
+
+
+def filter_weak(
+    zdot: np.ndarray, J_r: np.ndarray, S: np.ndarray, max_rate: float, mode: str = "filter"
+) -> np.ndarray:
+    """Attenuate the weak directions of the reactionless map in a feature velocity, just enough
+    that the joint rates stay within ``max_rate`` (``mode = "filter"``), or scale the whole
+    feature velocity down to that bound, keeping its direction (``mode = "scale"``).
+
+    ``zdot`` (m,) [scaled px/s]; ``J_r`` (n, m) joint rates [rad/s] per raw feature rate (eq. 7);
+    ``S`` (m,) feature scale (scaled = S * raw); ``max_rate`` [rad/s] bound on the norm of the
+    joint rates ``J_r (zdot_f / S)`` (``<= 0``: no filtering). When the unfiltered rates are
+    within the bound ``zdot`` is returned unchanged; otherwise ``sigma0`` is found by bisection
+    (in log scale, 32 halvings) so that the filtered rates have norm ``max_rate``.
+    Returns the filtered feature velocity (m,) [scaled px/s].
+    """
+    if max_rate <= 0.0:
+        return zdot
+    _, sig, Vt = np.linalg.svd(J_r / S, full_matrices=False)
+    c = Vt @ zdot
+    sc2 = (sig * c) ** 2
+    w2 = max_rate * max_rate
+    if float(sc2.sum()) <= w2:
+        return zdot
+    if mode == "scale":
+        return zdot * (max_rate / float(np.sqrt(sc2.sum())))
+    s2 = sig * sig
+    lo, hi = -30.0, float(np.log(s2[0])) + 10.0  # log(sigma0^2): rates ~0 at lo, unfiltered at hi
+    for _ in range(32):
+        mid = 0.5 * (lo + hi)
+        x = math.exp(mid)
+        f = x / (x + s2)
+        if float(sc2 @ (f * f)) > w2:
+            hi = mid
+        else:
+            lo = mid
+    x = math.exp(lo)
+    f = x / (x + s2)
+    return Vt.T @ (f * c)
+
+
+#: The climb acts below ``CLIMB_BAND * mu_min``, at full rate at ``mu_min`` and below.
+CLIMB_BAND = 2.0
+#: Finite-difference step of the climb's gradient along the self-motion [rad].
+CLIMB_EPS = 1e-4
+
+
+def self_motion(state: SystemState) -> np.ndarray | None:
+    """Unit joint rate (n,) that changes neither the features (to first order) nor the base
+    attitude: the null space of ``[J1; I~_bm]`` (eq. 4 and the reactionless constraint). With
+    10 features and two 7-joint arms it is one-dimensional. ``None`` when it is empty."""
+    A = np.vstack([state.J1, state.robot.coupling_inertia])
+    if A.shape[0] >= A.shape[1]:
+        return None
+    _, sig, Vt = np.linalg.svd(A, full_matrices=True)
+    return Vt[-1]
+
+
+def climb_velocity(
+    system: EyeInHandSystem, state: SystemState, rate: float, mu_min: float
+) -> np.ndarray:
+    """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that raises the singularity index
+    ``mu`` (eq. 9), to add to the reactionless velocity of an extension (option ``mu_climb``).
+
+    Zero above ``CLIMB_BAND * mu_min``; below, the joint-rate norm ramps linearly to ``rate``
+    [rad/s] at ``mu_min``. The direction is the sign of a one-sided finite difference of ``mu``
+    along the self-motion; the base twist keeps the momentum zero (``base_map``), and the base
+    does not rotate because the self-motion lies in the null space of ``I~_bm``.
+    """
+    nv = system.robot.nv
+    mu = state.mu
+    band = CLIMB_BAND * mu_min
+    if rate <= 0.0 or mu_min <= 0.0 or mu >= band:
+        return np.zeros(nv)
+    n = self_motion(state)
+    if n is None:
+        return np.zeros(nv)
+    v = state.robot.velocity(n)
+    try:
+        mu_eps = system.evaluate(system.robot.integrate(state.robot.q, v, CLIMB_EPS)).mu
+    except NumericalError:
+        return np.zeros(nv)
+    grad = (mu_eps - mu) / CLIMB_EPS
+    if not np.isfinite(grad) or grad == 0.0:
+        return np.zeros(nv)
+    w = min(1.0, (band - mu) / (band - mu_min))
+    return (rate * w * np.sign(grad)) * v

@@ -1,0 +1,178 @@
+"""Hard goals (issue 10): the weak-direction filter, the speed bound, the greedy connect, the
+self-motion climb of mu, the presets and the shipped hard suite. Each planner change has a test
+that fails when the change is removed."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from reactionless.errors import OptionsError, ScenarioError
+from reactionless.planfile import PlanFile
+from reactionless.planner import ImageSpaceRRT, PlannerOptions
+from reactionless.planner.options import PRESETS
+from reactionless.planner.steering import CLIMB_BAND, climb_velocity, filter_weak, self_motion
+from reactionless.scenario import builtin_scenarios, load_scenario, scenario_from_dict
+from reactionless.verify import verify_plan
+from reactionless.vision import feature_scale
+
+
+@pytest.fixture(scope="module")
+def roll():
+    return load_scenario("hard/roll30-one")
+
+
+def _state_and_scale(sc):
+    system = sc.system()
+    st = system.evaluate(sc.q_init)
+    return system, st, feature_scale(sc.desired_features, len(sc.mounts))
+
+
+# -- the weak-direction filter --------------------------------------------------------------------
+def test_filter_bounds_the_joint_rates_and_damps_the_weak_directions(roll):
+    _, st, S = _state_and_scale(roll)
+    zdot = 0.4 * S * (roll.desired_features - st.features)  # the law's first request
+    rates = np.linalg.norm(st.law.J_r @ (zdot / S))
+    assert rates > 1.0  # the roll is seen through the corner: the law asks for > 1 rad/s
+    f = filter_weak(zdot, st.law.J_r, S, 0.1)
+    assert np.linalg.norm(st.law.J_r @ (f / S)) == pytest.approx(0.1, rel=1e-6)
+    # components along the weak (large-sigma) directions shrink far more than the strong ones
+    _, sig, Vt = np.linalg.svd(st.law.J_r / S, full_matrices=False)
+    ratio = np.abs(Vt @ f) / np.abs(Vt @ zdot)
+    assert ratio[0] < 1e-2 * ratio[-1]
+    # within the bound nothing changes; 0 disables it
+    small = zdot * (0.05 / rates)
+    assert np.array_equal(filter_weak(small, st.law.J_r, S, 0.1), small)
+    assert filter_weak(zdot, st.law.J_r, S, 0.0) is zdot
+
+
+def test_scale_mode_keeps_the_direction(roll):
+    _, st, S = _state_and_scale(roll)
+    zdot = 0.4 * S * (roll.desired_features - st.features)
+    f = filter_weak(zdot, st.law.J_r, S, 0.1, "scale")
+    assert np.linalg.norm(st.law.J_r @ (f / S)) == pytest.approx(0.1, rel=1e-9)
+    assert np.allclose(f / np.linalg.norm(f), zdot / np.linalg.norm(zdot), atol=1e-12)
+
+
+def test_planner_applies_the_rate_bound(roll):
+    """Every edge of a tree grown with max_joint_rate has joint rates within it."""
+    opts = replace(roll.options, connect_steps=0, mu_climb=0.0, max_iterations=60, settle=False)
+    res = ImageSpaceRRT(roll.system(), opts).plan(roll.q_init, roll.desired_features, seed=0)
+    rates = np.linalg.norm(res.trajectory.joint_velocities, axis=1)
+    assert rates.max() <= opts.max_joint_rate * (1 + 1e-6)
+    paper = replace(opts, max_joint_rate=0.0)
+    res0 = ImageSpaceRRT(roll.system(), paper).plan(roll.q_init, roll.desired_features, seed=0)
+    assert np.linalg.norm(res0.trajectory.joint_velocities, axis=1).max() > 0.3
+
+
+# -- the greedy connect ---------------------------------------------------------------------------
+def test_connect_grows_a_goal_directed_chain(roll):
+    opts = replace(roll.options, connect_steps=30, max_iterations=31, mu_climb=0.0, settle=False)
+    res = ImageSpaceRRT(roll.system(), opts).plan(roll.q_init, roll.desired_features, seed=0)
+    parent = res.tree["tree_parent"]
+    z = res.tree["tree_features"]
+    z_d = res.feature_scale * roll.desired_features
+    # node 1 from the root (a random goal), then a chain 1 -> 2 -> ... towards s_d
+    assert len(parent) == 32
+    assert np.array_equal(parent[2:], np.arange(1, 31))
+    d = np.linalg.norm(z - z_d, axis=1)
+    assert np.all(np.diff(d[1:]) < 0)
+
+
+def test_hard_roll_planned_over_two_seeds(roll):
+    """The 30 deg roll: the direct servo leaves the image; the default preset plans it fast."""
+    system = roll.system()
+    for seed in (0, 1):
+        res = ImageSpaceRRT(system, roll.options).plan(
+            roll.q_init, roll.desired_features, seed=seed
+        )
+        assert res.outcome.status == "success", res.outcome.reason
+        assert res.stats.iterations < 500
+        assert verify_plan(PlanFile.from_result(res, roll.robot, roll.mounts, roll.options)).passed
+    # the paper's Algorithm 1 does not within the same 500 iterations
+    paper = PlannerOptions.from_preset("paper", max_iterations=500)
+    res = ImageSpaceRRT(system, paper).plan(roll.q_init, roll.desired_features, seed=0)
+    assert res.outcome.status == "failure"
+
+
+def test_speed_bounded_chain_crosses_the_mu_wall():
+    """mu-wall: the filtered chain stalls against mu_min 12 px from the goal; the
+    speed-bounded chain from the same node keeps the straight image path and gets there."""
+    sc = load_scenario("hard/mu-wall")
+    res = ImageSpaceRRT(sc.system(), replace(sc.options, max_iterations=600)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res.outcome.status == "success", res.outcome.reason
+    assert verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, sc.options)).passed
+
+
+# -- the self-motion climb of mu ------------------------------------------------------------------
+def test_self_motion_keeps_image_and_attitude_and_climb_raises_mu():
+    sc = load_scenario("hard/mu-wall-depth")
+    system = sc.system()
+    st = system.evaluate(sc.q_init)
+    n = self_motion(st)
+    assert n is not None and np.linalg.norm(n) == pytest.approx(1.0)
+    assert np.abs(st.J1 @ n).max() < 1e-9 * np.abs(st.J1).max()
+    assert np.abs(st.robot.coupling_inertia @ n).max() < 1e-12
+    # above the band nothing; below it, a momentum-free motion that raises mu
+    assert not climb_velocity(system, st, 0.1, st.mu / CLIMB_BAND).any()
+    mu_min = st.mu / (0.5 * (1 + CLIMB_BAND))
+    v = climb_velocity(system, st, 0.1, mu_min)
+    assert np.linalg.norm(v[6:]) == pytest.approx(0.05, rel=1e-9)  # half way into the band
+    assert np.abs(v[3:6]).max() < 1e-12  # no base rotation
+    mom = sc.robot.centroidal_momentum(st.robot.q, v)
+    assert np.abs(mom).max() < 1e-10
+    assert system.evaluate(sc.robot.integrate(st.robot.q, v, 0.1)).mu > st.mu
+
+
+def test_climb_crosses_the_last_pixels_along_mu_min():
+    """mu-wall-depth: without the climb the tree ends 1.5-2.3 px away after 3,000 iterations."""
+    sc = load_scenario("hard/mu-wall-depth")
+    system = sc.system()
+    opts = replace(sc.options, max_iterations=600)
+    res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success", res.outcome.reason
+    assert verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
+    res0 = ImageSpaceRRT(system, replace(opts, mu_climb=0.0)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res0.outcome.status == "failure"
+
+
+# -- presets --------------------------------------------------------------------------------------
+def test_presets():
+    assert PlannerOptions() == PlannerOptions.from_preset("paper")
+    d = PlannerOptions.from_preset("default")
+    assert d.preset == "default"
+    for k, v in PRESETS["default"].items():
+        assert getattr(d, k) == v
+    assert PlannerOptions.from_preset("default", gain=0.5).gain == 0.5  # explicit keys win
+    with pytest.raises(OptionsError, match="preset"):
+        PlannerOptions.from_preset("fast")
+    # a plan file's options (every key, no preset) mean the dataclass values
+    assert PlannerOptions.from_dict(PlannerOptions().to_dict()) == PlannerOptions()
+
+
+def test_scenario_presets(roll):
+    for name in builtin_scenarios():  # the shipped Table II scenarios stay the paper's
+        assert load_scenario(name).options.preset == "paper"
+    assert roll.options.preset == "default"
+    data = dict(roll.data)
+    data["planner"] = {}  # no preset named: the default preset
+    assert scenario_from_dict(data).options == PlannerOptions.from_preset("default")
+    data["planner"] = {"preset": "nope"}
+    with pytest.raises(ScenarioError, match="preset"):
+        scenario_from_dict(data)
+
+
+def test_hard_suite_is_shipped():
+    names = builtin_scenarios("hard")
+    assert len(names) >= 10
+    for name in names:
+        sc = load_scenario(name)
+        assert sc.n_features == 10 and sc.options.preset == "default"
+    with pytest.raises(ScenarioError, match="suite"):
+        builtin_scenarios("easy")
