@@ -117,6 +117,18 @@ def readonly_folder(folder: Path) -> list[str]:
     return ["plan", "--out", "ro/p.npz", "--quiet"]
 
 
+def _fifo(*args: str):
+    """A setup making a named pipe ``pipe`` (not a regular file) before running ``args``."""
+
+    def setup(folder: Path) -> list[str]:
+        import os
+
+        os.mkfifo(folder / "pipe")
+        return list(args)
+
+    return setup
+
+
 def urdf(*edits: tuple[str, str]) -> str:
     from reactionless.robot import builtin_urdf
 
@@ -792,6 +804,57 @@ CASES: list[Case] = [
         varies_after="argument --seed:",
     ),
     Case(
+        "cli-seed-negative",
+        C,
+        "`plan --seed -1`",
+        E + "--seed: expected an integer >= 0, got -1",
+        args_only("plan", "--seed", "-1"),
+    ),
+    Case(
+        "cli-duration-zero",
+        C,
+        "`servo --duration 0`",
+        E + "--duration: expected a finite number > 0 [s], got 0.0",
+        args_only("servo", "--duration", "0"),
+    ),
+    Case(
+        "cli-duration-negative",
+        C,
+        "`servo --duration -3`",
+        E + "--duration: expected a finite number > 0 [s], got -3.0",
+        args_only("servo", "--duration", "-3"),
+    ),
+    Case(
+        "cli-duration-nan",
+        C,
+        "`servo --duration nan`",
+        E + "--duration: expected a finite number > 0 [s], got nan",
+        args_only("servo", "--duration", "nan"),
+    ),
+    Case(
+        "cli-duration-inf",
+        C,
+        "`servo --duration inf`",
+        E + "--duration: expected a finite number > 0 [s], got inf",
+        args_only("servo", "--duration", "inf"),
+    ),
+    Case(
+        "cli-rows-unknown",
+        C,
+        "`reproduce --rows symmetric:x`",
+        E + "--rows 'symmetric:x': not a Table II row; choose from symmetric:6, symmetric:10, "
+        "moderately-unsymmetric:6, moderately-unsymmetric:10, extremely-unsymmetric:6",
+        args_only("reproduce", "--rows", "symmetric:x", "--out", "r"),
+    ),
+    Case(
+        "cli-rows-empty",
+        C,
+        "`reproduce --rows ''`",
+        E + "--rows '': not a Table II row; choose from symmetric:6, symmetric:10, "
+        "moderately-unsymmetric:6, moderately-unsymmetric:10, extremely-unsymmetric:6",
+        args_only("reproduce", "--rows", "", "--out", "r"),
+    ),
+    Case(
         "cli-unknown-command",
         C,
         "`reactionless plna`",
@@ -829,6 +892,62 @@ CASES: list[Case] = [
         "`plan --figures notes.txt` where `notes.txt` is a file",
         E + "--figures 'notes.txt' is a file, expected a folder",
         args_only("plan", "--figures", "notes.txt", files={"notes.txt": "x"}),
+    ),
+    Case(
+        "out-empty",
+        C,
+        "`plan --out ''`",
+        E + "--out: expected a file name, got ''",
+        args_only("plan", "--out", ""),
+    ),
+    Case(
+        "out-not-regular",
+        C,
+        "`plan --out pipe` where `pipe` is a named pipe (or a device such as `/dev/null`)",
+        E + "--out 'pipe' is not a regular file (a device or a pipe); give a file name",
+        _fifo("plan", "--out", "pipe"),
+    ),
+    Case(
+        "figures-empty",
+        C,
+        "`plan --figures ''`",
+        E + "--figures: expected a folder name, got ''",
+        args_only("plan", "--figures", ""),
+    ),
+    Case(
+        "figures-out-empty",
+        C,
+        "`figures plan.npz --out ''`",
+        E + "--out: expected a folder name, got ''",
+        args_only("figures", PLAN, "--out", ""),
+    ),
+    Case(
+        "robot-figure-empty",
+        C,
+        "`robot --figure ''`",
+        E + "--figure: expected a file name, got ''",
+        args_only("robot", "--figure", ""),
+    ),
+    Case(
+        "robot-figure-folder",
+        C,
+        "`robot --figure figs` where `figs` is a folder",
+        E + "--figure 'figs' is a folder; give a file name such as 'figs/robot.png'",
+        args_only("robot", "--figure", "figs", dirs=("figs",)),
+    ),
+    Case(
+        "robot-figure-no-folder",
+        C,
+        "`robot --figure missing/robot.png`",
+        E + "--figure 'missing/robot.png': folder 'missing' does not exist",
+        args_only("robot", "--figure", "missing/robot.png"),
+    ),
+    Case(
+        "robot-figure-not-regular",
+        C,
+        "`robot --figure pipe` where `pipe` is a named pipe",
+        E + "--figure 'pipe' is not a regular file (a device or a pipe); give a file name",
+        _fifo("robot", "--figure", "pipe"),
     ),
     # plan files
     Case(
@@ -938,6 +1057,16 @@ CASES: list[Case] = [
         "array `desired_features` with a value dropped",
         E + "plan.npz: array 'desired_features' has shape (5,), expected (6,)",
         plan_variant(lambda a: _set(a, "desired_features", a["desired_features"][:-1])),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-bad-violation",
+        P,
+        '`meta.violation.time` = "later"',
+        E + "plan.npz: meta.violation.time: expected a finite number [s]",
+        meta_variant(
+            lambda m: _set(m, "violation", {"constraint": "field_of_view", "time": "later"})
+        ),
         needs_plan=True,
     ),
     Case(

@@ -109,10 +109,79 @@ def test_failed_plan_is_written_with_its_outcome(tmp_path):
     plan = read_plan(path)
     assert plan.meta["outcome"]["status"] == "failure"
     verdict = verify_plan(plan)
-    # physics holds along the partial; only the final-error check fails
+    # physics holds along the partial; only the outcome and the final-error checks fail
     failed = {c.name for c in verdict.checks if not c.passed}
-    assert failed <= {"final_error", "final_joint_velocity", "executed_final_error"}
-    assert "final_error" in failed
+    assert failed <= {"outcome", "final_error", "final_joint_velocity", "executed_final_error"}
+    assert {"outcome", "final_error"} <= failed
+
+
+def _tamper_meta(path, tmp_path, fn):
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    fn(meta)
+    arrays["meta"] = np.array(json.dumps(meta))
+    out = tmp_path / "tampered_meta.npz"
+    np.savez(out, **arrays)
+    return read_plan(out)
+
+
+def _failed(verdict):
+    return {c.name for c in verdict.checks if not c.passed}
+
+
+@pytest.mark.parametrize("status", ["unsettled", "failure", "interrupted"])
+def test_verify_fails_a_plan_whose_outcome_is_not_success(planned, tmp_path, status):
+    _, _, path = planned
+
+    def relabel(meta):
+        meta["outcome"] = {"status": status, "reason": "relabelled"}
+
+    verdict = verify_plan(_tamper_meta(path, tmp_path, relabel))
+    assert not verdict.passed and verdict.status == status
+    assert _failed(verdict) == {"outcome"}  # the samples themselves are fine
+    (check,) = [c for c in verdict.checks if c.name == "outcome"]
+    assert check.detail == f"{status}: relabelled"
+
+
+def test_verify_recomputes_mu_against_the_plans_bound(planned, tmp_path):
+    _, res, path = planned
+    plan = read_plan(path)
+    (mu,) = [c for c in verify_plan(plan).checks if c.name == "singularity"]
+    assert mu.passed and mu.threshold == plan.meta["planner"]["mu_min"]
+    assert mu.value == pytest.approx(res.trajectory.mu.min(), rel=1e-9)
+
+    def raise_bound(meta):
+        meta["planner"]["mu_min"] = 1.01 * float(res.trajectory.mu.min())
+
+    verdict = verify_plan(_tamper_meta(path, tmp_path, raise_bound))
+    assert _failed(verdict) == {"singularity"}
+
+
+def test_verify_does_not_trust_the_stored_mu(planned, tmp_path):
+    _, res, path = planned
+    bound = 1.01 * float(res.trajectory.mu.min())
+    # the stored mu claims every sample is far above the bound: the recomputed one disagrees
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    meta["planner"]["mu_min"] = bound
+    arrays["meta"] = np.array(json.dumps(meta))
+    arrays["mu"] = np.full_like(arrays["mu"], 10 * bound)
+    np.savez(tmp_path / "lying.npz", **arrays)
+    verdict = verify_plan(read_plan(tmp_path / "lying.npz"))
+    assert {"singularity", "mu_consistency"} <= _failed(verdict)
+
+
+def test_verify_checks_the_stored_mu_agrees(planned, tmp_path):
+    _, _, path = planned
+
+    def off(a):
+        a[len(a) // 2] *= 1 + 1e-4
+        return a
+
+    verdict = verify_plan(_tamper(path, tmp_path, "mu", off))
+    assert _failed(verdict) == {"mu_consistency"}
 
 
 def test_write_is_atomic_and_leaves_no_temporary(planned, tmp_path):

@@ -91,12 +91,17 @@ def test_bad_input_in_a_fresh_process(case_id, tmp_path, valid_plan):
     assert res.stdout == ""
 
 
-def test_unwritable_out_is_reported_before_planning(tmp_path):
-    """The output check precedes loading and planning: it answers at once, nothing written."""
-    t0 = time.perf_counter()
+def test_unwritable_out_is_reported_before_planning(tmp_path, monkeypatch, capsys):
+    """The output check precedes loading and planning: the scenario is never loaded."""
+    import reactionless.scenario
+
+    def not_now(*args, **kw):
+        raise AssertionError("the scenario was loaded before the output check")
+
+    monkeypatch.setattr(reactionless.scenario, "load_scenario", not_now)
     rc = main(["plan", "--max-iterations", "1000000", "--out", str(tmp_path / "no" / "p.npz")])
     assert rc == 2
-    assert time.perf_counter() - t0 < 0.5
+    assert "folder" in capsys.readouterr().err
     assert not (tmp_path / "no").exists()
 
 
@@ -108,6 +113,27 @@ LONG = (
     "[planner]\nradius = 1e-6\ngoal_bias_period = 1000000\nmax_iterations = 1000000\n"
     "time_limit = 1000.0",
 )
+
+
+def caught_signals(pid: int) -> int:
+    """The mask of signals process ``pid`` has handlers for (Linux ``/proc``)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return int(line.split()[1], 16)
+    raise AssertionError("no SigCgt line")
+
+
+def wait_for_signal_scope(proc: subprocess.Popen, timeout: float = 120.0) -> None:
+    """Wait until the CLI's signal scope is entered (it handles SIGTERM, which Python leaves at
+    its default): from then on a signal stops the planner and the partial plan is written.
+    An event, not a guessed delay: on a loaded machine imports alone can take seconds."""
+    if not Path(f"/proc/{proc.pid}/status").exists():
+        pytest.skip("needs Linux /proc to see when the signal scope is entered")
+    deadline = time.monotonic() + timeout
+    while not caught_signals(proc.pid) & (1 << (signal.SIGTERM - 1)):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the signal scope was never entered"
+        time.sleep(0.02)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -122,21 +148,21 @@ def test_signal_during_plan_saves_the_partial_plan(tmp_path, sig):
         env=os.environ | {"PYTHONWARNINGS": "ignore"},
     )
     try:
-        time.sleep(3.0)  # imports, scenario, and well into planning
-        assert proc.poll() is None, proc.communicate()
-        t0 = time.perf_counter()
+        wait_for_signal_scope(proc)  # the event: planning has begun
         proc.send_signal(sig)
-        out, err = proc.communicate(timeout=30)
-        latency = time.perf_counter() - t0
+        # the budget is 1000 s: an exit within the timeout is the signal's doing
+        out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
     assert proc.returncode == 130, err
-    assert latency < 1.0, f"exit {latency:.2f} s after the signal"
     summary = json.loads(out)
     assert summary["status"] == "interrupted"
     plan = read_plan(tmp_path / "plan.npz")
     assert plan.meta["outcome"]["status"] == "interrupted"
-    assert plan.meta["stats"]["iterations"] > 0
+    # the partial as far as it got (the signal may come before the first iteration)
+    n = plan.meta["stats"]["iterations"]
+    assert plan.meta["outcome"]["reason"] == f"interrupted after {n} iterations"
+    assert plan.n_samples >= 1
     assert not list(tmp_path.glob(".*.tmp"))

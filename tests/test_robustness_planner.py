@@ -3,7 +3,6 @@ non-finite ever enters the tree (the cause is counted instead)."""
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -41,14 +40,29 @@ def test_iteration_budget_is_exact(sc):
     assert_finite_tree(res)
 
 
-def test_time_budget_holds_within_one_iteration(sc):
+def test_time_budget_holds_within_one_iteration(sc, monkeypatch):
+    """A clock that jumps past the budget after the 7th iteration (counted by the stop
+    callback, called once per iteration): the loop ends within one iteration of it. No wall
+    time is measured, so a loaded machine cannot make this fail."""
+    import types
+
+    import reactionless.planner.rrt as rrt
+
+    calls = {"n": 0}
+
+    def count() -> bool:
+        calls["n"] += 1
+        return False
+
+    clock = types.SimpleNamespace(perf_counter=lambda: 1000.0 if calls["n"] >= 7 else 0.0)
+    monkeypatch.setattr(rrt, "time", clock)
     opts = never_arrives(sc, max_iterations=10**9, time_limit=0.3)
-    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=2)
-    assert res.outcome.status == "failure" and "time budget exhausted" in res.outcome.reason
-    per_iteration = res.stats.wall_time_s / max(res.stats.iterations, 1)
-    # the loop stops at the first check past the limit: one iteration (plus the result's
-    # backtracking) over it
-    assert res.stats.wall_time_s < 0.3 + 10 * per_iteration + 0.1
+    res = ImageSpaceRRT(sc.system(), opts).plan(
+        sc.q_init, sc.desired_features, seed=2, should_stop=count
+    )
+    assert res.outcome.status == "failure"
+    assert res.outcome.reason == "time budget exhausted (0.3 s)"
+    assert 7 <= res.stats.iterations <= 8
     assert_finite_tree(res)
 
 
@@ -148,9 +162,8 @@ def test_non_finite_integration_is_counted_not_raised(sc):
 
 def test_budget_is_checked_before_work(sc):
     """A budget already spent ends the run at once (no extension is attempted)."""
-    t0 = time.perf_counter()
     res = ImageSpaceRRT(sc.system(), never_arrives(sc, time_limit=1e-9)).plan(
         sc.q_init, sc.desired_features
     )
     assert res.outcome.status == "failure" and res.stats.iterations == 0
-    assert time.perf_counter() - t0 < 0.5
+    assert res.stats.nodes == 1 and not any(res.stats.rejections.values())

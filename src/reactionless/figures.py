@@ -102,6 +102,24 @@ def draw_robot(ax, robot, q: np.ndarray, color: str, alpha: float = 1.0, label: 
     return np.vstack(pts)
 
 
+def _mark_violation(ax, ob, label: str) -> None:
+    """Mark the sample that broke a constraint (``meta.violation``) on an image-plane figure:
+    its target outline (when in front of the camera) and a labelled cross at its centroid."""
+    if ob.in_front and np.all(np.isfinite(ob.corners_px)):
+        uv = ob.corners_px
+        ax.plot(*np.vstack([uv, uv[:1]]).T, ":", color="magenta", lw=1.5)
+        ax.plot(*ob.values[:2], "X", color="magenta", ms=10, label=label)
+    else:
+        ax.text(
+            0.02,
+            0.02,
+            label + " (target behind the camera)",
+            color="red",
+            transform=ax.transAxes,
+            fontsize=8,
+        )
+
+
 def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
     """Draw every figure of a plan into ``out_dir`` (created); returns the written paths."""
     out = Path(out_dir)
@@ -141,6 +159,13 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
     # Fig. 4a, 4b: image-plane trajectories
     obs = [system.observe(robot.camera_poses(qi)) for qi in Q]
     desired_px = a.get("desired_corners_px")
+    violation = plan.violation()
+    obs_bad, bad_label = None, ""
+    if violation is not None and np.all(np.isfinite(violation["q"])):
+        obs_bad = system.observe(robot.camera_poses(violation["q"]))
+        bad_label = (
+            f"{violation['constraint'].replace('_', ' ')} violated, t = {violation['time']:.2f} s"
+        )
     for k, m in enumerate(mounts):
         fig, ax = plt.subplots(figsize=(6.4, 5.2))
         cam = m.camera
@@ -160,6 +185,8 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
         if desired_px is not None:
             uvd = desired_px[k]
             ax.plot(*np.vstack([uvd, uvd[:1]]).T, "--", color=COLORS[3], lw=2, label="desired")
+        if obs_bad is not None:
+            _mark_violation(ax, obs_bad[k], bad_label)
         blk = s_d[slices[k]]
         ax.plot(blk[0], blk[1], "x", color=COLORS[3], ms=9, mew=2, label="desired centroid")
         ax.set_xlim(-0.5 - 0.05 * cam.width, cam.width * 1.05)

@@ -6,6 +6,7 @@ Written atomically (temporary file in the same folder, then rename); read with
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -28,6 +29,7 @@ from reactionless.errors import (
     one_line,
 )
 from reactionless.planner import PlannerOptions, PlanResult
+from reactionless.planner.result import STATUSES, Violation
 from reactionless.robot import FreeFloatingRobot
 from reactionless.servo import CameraMount
 from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget, specs_from_names
@@ -118,8 +120,13 @@ def _umask() -> int:
 
 
 def atomic_write_bytes(path: Path, write) -> None:
-    """Call ``write(fileobj)`` on a temporary file beside ``path``, then rename it over ``path``."""
+    """Call ``write(fileobj)`` on a temporary file beside ``path``, then rename it over ``path``.
+
+    Refuses (``OSError``) to replace anything that is not a regular file: renaming over a
+    device such as ``/dev/null`` would replace the device itself."""
     path = Path(path)
+    if path.exists() and not (path.is_file() or path.is_dir()):
+        raise OSError(errno.EINVAL, "not a regular file, refusing to replace it", str(path))
     try:  # keep the mode of a file replaced, else what open() would give (mkstemp gives 0600)
         mode = os.stat(path).st_mode & 0o7777
     except OSError:
@@ -140,6 +147,20 @@ def atomic_write_bytes(path: Path, write) -> None:
         raise
 
 
+def violation_meta(v: Violation) -> dict[str, Any]:
+    """``meta.violation``: the sample that broke a constraint, convention-free like the arrays
+    (base position [m], base quaternion ``[x, y, z, w]``, joint positions [rad], features)."""
+    q = np.asarray(v.q, dtype=float)
+    return {
+        "constraint": v.constraint,
+        "time": float(v.time),
+        "base_position": q[:3].tolist(),
+        "base_quaternion": q[3:7].tolist(),
+        "joint_positions": q[7:].tolist(),
+        "features": np.asarray(v.features, dtype=float).tolist(),
+    }
+
+
 def plan_meta(
     result: PlanResult,
     robot: FreeFloatingRobot,
@@ -149,7 +170,7 @@ def plan_meta(
 ) -> dict[str, Any]:
     """The ``meta`` object of a plan (DESIGN section 6)."""
     specs = specs_from_names(result.feature_names, [m.name for m in mounts])
-    return {
+    meta = {
         "format": FORMAT,
         "version": VERSION,
         "urdf": robot.urdf,
@@ -183,6 +204,9 @@ def plan_meta(
         "settle_from": result.trajectory.settle_from,
         "arm_joints": [a.tolist() for a in robot.arm_joints],
     }
+    if result.violation is not None:
+        meta["violation"] = violation_meta(result.violation)
+    return meta
 
 
 def write_plan(
@@ -289,6 +313,15 @@ class PlanFile:
         except ReactionlessError as exc:
             raise PlanFileError(f"{self.path}: meta.cameras: {one_line(exc)}") from exc
 
+    def violation(self) -> dict[str, Any] | None:
+        """``meta.violation`` (the sample that stopped a direct servo) with its configuration
+        as ``q`` (Pinocchio form), or ``None`` when the plan has none."""
+        v = self.meta.get("violation")
+        if v is None:
+            return None
+        q = np.concatenate([v["base_position"], v["base_quaternion"], v["joint_positions"]])
+        return v | {"q": q.astype(float)}
+
     def configurations(self) -> np.ndarray:
         """(N, nq) Pinocchio configurations."""
         a = self.arrays
@@ -309,7 +342,7 @@ _ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
 _NPY_MAGIC = b"\x93NUMPY"
 #: arrays that must hold finite numbers (positions, velocities, time, the goal)
 _FINITE = tuple(k for k in ARRAY_KEYS if k not in ("features", "feature_velocities"))
-_STATUSES = ("success", "failure", "interrupted")
+_STATUSES = STATUSES
 
 
 def read_plan(path: str | Path) -> PlanFile:
@@ -499,6 +532,38 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
         raise bad("arm_joints", f"lists of joint indices in [0, {n})")
     if "settle_from" in meta and not is_int(meta["settle_from"]):
         raise bad("settle_from", "an integer")
+    if meta.get("violation") is not None:
+        _check_violation(meta["violation"], n, len(names), bad)
+
+
+def _check_violation(v: Any, n: int, m: int, bad) -> None:
+    """``meta.violation``: a finite configuration (NaN allowed only for a ``numerical``
+    violation, whose configuration may not exist) and features (NaN where they cannot be
+    computed)."""
+
+    def numbers(x: Any, size: int, finite: bool = True) -> bool:
+        return (
+            isinstance(x, list)
+            and len(x) == size
+            and all(isinstance(e, int | float) and not isinstance(e, bool) for e in x)
+            and (not finite or all(math.isfinite(e) for e in x))
+        )
+
+    if not isinstance(v, dict):
+        raise bad("violation", "an object {constraint, time, base_position, ...}")
+    if not isinstance(v.get("constraint"), str) or not v["constraint"]:
+        raise bad("violation.constraint", "a constraint name")
+    t = v.get("time")
+    if not (isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t)):
+        raise bad("violation.time", "a finite number [s]")
+    finite = v["constraint"] != "numerical"
+    for key, size in (("base_position", 3), ("base_quaternion", 4), ("joint_positions", n)):
+        if not numbers(v.get(key), size, finite):
+            raise bad(f"violation.{key}", f"a list of {size} finite numbers")
+    if finite and abs(float(np.linalg.norm(v["base_quaternion"])) - 1.0) > 1e-6:
+        raise bad("violation.base_quaternion", "a unit quaternion [x, y, z, w]")
+    if not numbers(v.get("features"), m, finite=False):
+        raise bad("violation.features", f"a list of {m} numbers")
 
 
 def _check_arrays(p: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:

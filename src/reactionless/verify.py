@@ -2,7 +2,9 @@
 
 Nothing the planner computed is trusted: the robot is rebuilt from the stored URDF, momentum and
 base rotation are recomputed with Pinocchio at every sample, the targets are re-projected
-through the camera poses, and consecutive samples are re-integrated from their velocities.
+through the camera poses, the singularity index is recomputed from each configuration and held
+to the plan's bound, and consecutive samples are re-integrated from their velocities. A plan
+whose outcome is not ``success`` does not pass, whatever its samples.
 """
 
 from __future__ import annotations
@@ -12,11 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from reactionless.errors import PlanFileError
+from reactionless.errors import PlanFileError, ReactionlessError
 from reactionless.execute import simulate_execution
 from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
 from reactionless.planfile import PlanFile
-from reactionless.servo import EyeInHandSystem
+from reactionless.servo import EyeInHandSystem, PinvPolicy, ReactionlessLaw
 from reactionless.vision import feature_scale
 
 __all__ = ["Check", "Verdict", "verify_plan", "THRESHOLDS"]
@@ -35,6 +37,7 @@ THRESHOLDS = {
     "time_consistency": 1e-12,  # [s]
     "executed_attitude_drift": 1e-4,  # [rad] when the robot executes the held joint rates
     "executed_final_error": 1.0,  # [px] per camera, same
+    "mu_consistency": 1e-6,  # |stored - recomputed mu| / max(recomputed mu, mu_min, 1e-300)
 }
 #: Magnus substeps per sample interval of the execution re-simulation (converged: see tests).
 EXECUTION_SUBSTEPS = 2
@@ -42,7 +45,8 @@ EXECUTION_SUBSTEPS = 2
 
 @dataclass(frozen=True)
 class Check:
-    """One verified property: ``value`` must be ``<= threshold`` (``< `` for final error)."""
+    """One verified property: ``value`` must be ``<= threshold`` (``<`` for the final errors,
+    ``>=`` for ``singularity``: the smallest recomputed ``mu`` against ``planner.mu_min``)."""
 
     name: str
     value: float
@@ -95,7 +99,7 @@ def _verify(
     mounts = plan.mounts()
     names = plan.meta["feature_names"]
     specs = plan.feature_specs()
-    system = EyeInHandSystem(robot, mounts, specs)
+    system = EyeInHandSystem(robot, mounts, specs, _law(plan))
     if list(system.feature_names) != list(names):
         raise PlanFileError(f"{plan.path}: feature names in the file do not match its cameras")
     Q = plan.configurations()
@@ -124,6 +128,9 @@ def _verify(
         for qi in Q
     )
     feats = system.features_along(Q)  # orientations continuous along the motion
+    mu = np.array([_mu(system, qi, f) for qi, f in zip(Q, feats, strict=True)])
+    mu_min = float(plan.meta["planner"].get("mu_min", 0.0))
+    worst = int(np.argmin(np.where(np.isfinite(mu), mu, -np.inf)))
     s_d = a["desired_features"]
     scale = feature_scale(s_d, specs)
     slices = system.camera_slices()
@@ -170,7 +177,37 @@ def _verify(
             fov_bad == 0,
             "camera views with a corner behind the camera or outside the image",
         ),
+        Check(
+            "singularity",
+            float(mu[worst]),
+            mu_min,
+            "(kg m^2)^3",
+            bool(np.all(np.isfinite(mu)) and mu[worst] >= mu_min),
+            f"min mu recomputed from the configurations (sample {worst}); must be >= "
+            "planner.mu_min",
+        ),
     ]
+    if "mu" in a:
+        rel = np.abs(a["mu"] - mu) / np.maximum(np.maximum(mu, mu_min), 1e-300)
+        checks.append(
+            c(
+                "mu_consistency",
+                float(rel.max()) if np.all(np.isfinite(rel)) else np.inf,
+                "-",
+                "stored vs recomputed mu, relative",
+            )
+        )
+    status = plan.meta["outcome"]["status"]
+    checks.append(
+        Check(
+            "outcome",
+            0.0 if status == "success" else 1.0,
+            0.0,
+            "-",
+            status == "success",
+            f"{status}: {plan.meta['outcome'].get('reason', '')}",
+        )
+    )
     for k, e in enumerate(final_err):
         checks.append(c("final_error", e, "px", f"camera {mounts[k].name}", strict=True))
     for k, v in enumerate(final_vel):
@@ -197,4 +234,23 @@ def _verify(
                     strict=True,
                 )
             )
-    return Verdict(plan.path, plan.meta["outcome"]["status"], tuple(checks))
+    return Verdict(plan.path, status, tuple(checks))
+
+
+def _law(plan: PlanFile) -> ReactionlessLaw:
+    """The reactionless law of the plan's scenario (its pseudo-inverse policy, ``law`` table),
+    else the default law."""
+    table = plan.meta["scenario"].get("law") or {}
+    try:
+        return ReactionlessLaw(PinvPolicy(**table))
+    except (TypeError, ReactionlessError) as exc:
+        raise PlanFileError(f"{plan.path}: meta.scenario.law: {exc}") from exc
+
+
+def _mu(system: EyeInHandSystem, q: np.ndarray, reference: np.ndarray) -> float:
+    """Singularity index (eq. 9) [(kg m^2)^3] recomputed at ``q`` (``reference``: the features
+    there, for the orientation branch); NaN when it cannot be."""
+    try:
+        return float(system.evaluate(q, reference).mu)
+    except ReactionlessError:
+        return float("nan")

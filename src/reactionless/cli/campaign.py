@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
-from reactionless.cli.common import Stop
+from reactionless.cli.common import Stop, show_progress
 
 
 def register(sub) -> None:
@@ -36,7 +39,48 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from reactionless.campaign import cli_main
+    from reactionless.campaign import load_spec, run_campaign, summary_table
+    from reactionless.errors import CampaignError
 
+    if args.scheduler and args.workers is not None:
+        raise CampaignError(
+            "--workers and --scheduler exclude each other (the cluster has its own)"
+        )
+    spec = load_spec(args.spec)
+    out = args.out or f"{Path(args.spec).stem}.csv"
     with Stop() as stop:
-        return cli_main(args, should_stop=stop)
+        report = run_campaign(
+            spec,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            backend=args.backend,
+            should_stop=stop,
+            max_runs=args.max_runs,
+            progress=show_progress(args),
+        )
+    if args.json:
+        print(json.dumps(report.to_dict(), default=str))
+    elif not args.quiet:
+        d = report.to_dict()
+        print(
+            f"campaign {spec.name}: {d['runs_total']} runs on {report.backend}; "
+            f"{d['runs_done_before']} already in {out}, {d['runs_completed']} now, "
+            f"{d['runs_remaining']} remaining"
+            + (f", {d['runs_lost']} lost" if report.lost else "")
+            + (" (interrupted)" if report.interrupted else "")
+        )
+        if report.dropped_partial_row:
+            print(f"dropped an incomplete last row of {out} (it is run again)")
+        print(summary_table(report))
+        for lost in report.lost:
+            print(
+                f"lost: {lost['scenario']} {lost['features']} features seed {lost['seed']} "
+                f"{lost['options']} after {lost['attempts']} attempts: {lost['error']}"
+            )
+    if report.interrupted:
+        print(
+            "reactionless: interrupted; finished runs are saved, run again to resume",
+            file=sys.stderr,
+        )
+    return report.exit_code

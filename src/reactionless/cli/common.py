@@ -46,15 +46,24 @@ def fmt(x: float) -> str:
     return f"{x:.3g}" if (x == 0 or 1e-3 <= abs(x) < 1e4) else f"{x:.2e}"
 
 
-def check_writable(path: Path, option: str = "--out") -> None:
-    """Refuse an output file that cannot be written, before any work is done."""
+def check_writable(path: Path | str, option: str = "--out", example: str = "plan.npz") -> None:
+    """Refuse an output file that cannot be written, before any work is done: an empty name, a
+    folder, something that is not a regular file (``/dev/null`` would be replaced: files are
+    written atomically by renaming over them), a missing or read-only folder."""
     from reactionless.errors import PlanFileError
 
+    if not str(path).strip():
+        raise PlanFileError(f"{option}: expected a file name, got ''")
+    path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
+    if path.exists() and not path.is_dir() and not path.is_file():
+        raise PlanFileError(
+            f"{option} {str(path)!r} is not a regular file (a device or a pipe); give a file name"
+        )
     if path.is_dir():
         raise PlanFileError(
             f"{option} {str(path)!r} is a folder; give a file name such as "
-            f"{str(path / 'plan.npz')!r}"
+            f"{str(path / example)!r}"
         )
     if not parent.is_dir():
         what = "is not a folder" if parent.exists() else "does not exist"
@@ -63,10 +72,13 @@ def check_writable(path: Path, option: str = "--out") -> None:
         raise PlanFileError(f"{option} {str(path)!r}: folder {str(parent)!r} is not writable")
 
 
-def check_folder(path: Path, option: str) -> None:
-    """Refuse an output folder that is a file or cannot be created or written."""
+def check_folder(path: Path | str, option: str) -> None:
+    """Refuse an output folder that is empty-named, a file or cannot be created or written."""
     from reactionless.errors import PlanFileError
 
+    if not str(path).strip():
+        raise PlanFileError(f"{option}: expected a folder name, got ''")
+    path = Path(path)
     if path.exists() and not path.is_dir():
         raise PlanFileError(f"{option} {str(path)!r} is a file, expected a folder")
     base = path

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from reactionless.cli.common import EXIT_OK
+from reactionless.cli.common import EXIT_OK, check_folder
 
 
 def register(sub) -> None:
@@ -23,6 +23,7 @@ def run(args: argparse.Namespace) -> int:
     from reactionless.figures import draw_figures
     from reactionless.planfile import read_plan
 
+    check_folder(args.out, "--out")
     paths = draw_figures(read_plan(args.plan), args.out)
     if not args.quiet:
         for p in paths:

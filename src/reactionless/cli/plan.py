@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -25,6 +26,15 @@ from reactionless.cli.common import (
     show_progress,
 )
 from reactionless.errors import OptionsError
+
+#: Exit code of each outcome status: only ``success`` exits 0; an ``unsettled`` plan (goal
+#: radius reached, not at rest) exits 1 like a failure.
+EXIT_CODES = {
+    "success": EXIT_OK,
+    "unsettled": EXIT_FAILURE,
+    "failure": EXIT_FAILURE,
+    "interrupted": EXIT_INTERRUPTED,
+}
 
 
 def register(sub) -> None:
@@ -80,6 +90,11 @@ def check_arguments(args: argparse.Namespace) -> None:
         raise OptionsError(f"--max-iterations: expected an integer >= 1, got {args.max_iterations}")
     if args.time_limit is not None and not args.time_limit > 0:
         raise OptionsError(f"--time-limit: expected a number > 0 [s], got {args.time_limit}")
+    if args.seed < 0:
+        raise OptionsError(f"--seed: expected an integer >= 0, got {args.seed}")
+    duration = getattr(args, "duration", None)
+    if duration is not None and not (duration > 0 and math.isfinite(duration)):
+        raise OptionsError(f"--duration: expected a finite number > 0 [s], got {duration}")
 
 
 def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
@@ -93,9 +108,9 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
 
     check_arguments(args)
     out = Path(args.out)
-    check_writable(out)
-    if args.figures:
-        check_folder(Path(args.figures), "--figures")
+    check_writable(args.out)
+    if args.figures is not None:
+        check_folder(args.figures, "--figures")
     sc = load_scenario(args.scenario, features=args.features)
     opts = sc.options
     over = {}
@@ -156,9 +171,7 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
             print(f"figures                     {args.figures}/")
     elif result.outcome.status != "success":
         print(f"reactionless: {result.outcome.status}: {result.outcome.reason}", file=sys.stderr)
-    return {"success": EXIT_OK, "failure": EXIT_FAILURE, "interrupted": EXIT_INTERRUPTED}[
-        result.outcome.status
-    ]
+    return EXIT_CODES.get(result.outcome.status, EXIT_FAILURE)
 
 
 def run_servo(args: argparse.Namespace) -> int:

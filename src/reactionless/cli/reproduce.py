@@ -53,21 +53,13 @@ def run(args: argparse.Namespace) -> int:
     from reactionless.reproduce_report import write_outputs
 
     out = Path(args.out)
-    check_folder(out, "--out")
+    check_folder(args.out, "--out")
     if args.seeds < 1 or (args.workers is not None and args.workers < 1):
         raise OptionsError("--seeds and --workers must be >= 1")
     workers = args.workers or os.cpu_count() or 1
     rows_sel: list[tuple[str, int]] = list(ROWS)
-    if args.rows:
-        rows_sel = []
-        for item in args.rows.split(","):
-            name, _, nf = item.partition(":")
-            if (name, int(nf or 6)) not in ROWS:
-                raise OptionsError(
-                    f"--rows {item!r}: not a Table II row; choose from "
-                    + ", ".join(f"{n}:{f}" for n, f in ROWS)
-                )
-            rows_sel.append((name, int(nf or 6)))
+    if args.rows is not None:
+        rows_sel = [_table_row(item, ROWS) for item in args.rows.split(",")]
     jobs = make_jobs(args.seeds, tuple(rows_sel), extras=not args.no_extras)
     bar = progress_bar(show_progress(args), len(jobs), unit="run")
 
@@ -113,3 +105,15 @@ def run(args: argparse.Namespace) -> int:
     table_rows = agg["rows"]
     ok = bool(table_rows) and all(r["success_rate"] >= 0.95 for r in table_rows)
     return EXIT_OK if ok else EXIT_FAILURE
+
+
+def _table_row(item: str, rows) -> tuple[str, int]:
+    """``NAME[:FEATURES]`` of ``--rows`` as a Table II row (features default to 6)."""
+    name, _, nf = item.strip().partition(":")
+    row = (name, int(nf)) if nf.strip().isdigit() else (name, 6) if not nf else None
+    if row is None or row not in rows:
+        raise OptionsError(
+            f"--rows {item!r}: not a Table II row; choose from "
+            + ", ".join(f"{n}:{f}" for n, f in rows)
+        )
+    return row

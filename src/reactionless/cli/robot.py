@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from reactionless.cli.common import EXIT_OK, fmt
+from reactionless.cli.common import EXIT_OK, check_writable, fmt
 
 
 def register(sub) -> None:
@@ -36,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
     from reactionless.robot import FreeFloatingRobot, builtin_urdf
     from reactionless.scenario import load_scenario
 
+    if args.figure is not None:
+        check_writable(args.figure, "--figure", "robot.png")
     if args.urdf:
         sys.stdout.write(builtin_urdf(args.variant))
         return EXIT_OK

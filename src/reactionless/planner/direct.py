@@ -6,7 +6,8 @@ with the same ``dt`` (and substeps), from the start until one of:
 - convergence: the scaled feature error is below ``settle_error`` and every arm's joint-rate
   norm below ``settle_joint_velocity`` (success);
 - a constraint violation (joint limit, field of view, singularity, numerical): failure, the
-  reason names the constraint and the time;
+  reason names the constraint and the time, and the result's ``violation`` holds the sample
+  that broke it (configuration, features, constraint, time);
 - the simulated time limit ``servo_time_limit`` [s]: failure.
 
 It returns the same :class:`PlanResult` as the planner (the "tree" is the path), so plan files,
@@ -21,13 +22,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from reactionless.errors import ReactionlessError
+from reactionless.errors import ConfigurationError, OptionsError, ReactionlessError
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.extension import integrate_step
 from reactionless.planner.options import PlannerOptions
-from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
+from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory, Violation
 from reactionless.planner.rrt import REJECTION_CAUSES
-from reactionless.servo import EyeInHandSystem
+from reactionless.servo import EyeInHandSystem, SystemState
 from reactionless.vision import feature_scale
 
 __all__ = ["DirectServo"]
@@ -45,7 +46,7 @@ class DirectServo:
         self.system = system
         self.options = options or PlannerOptions()
         if not (time_limit > 0 and math.isfinite(time_limit)):
-            raise ValueError("time_limit must be a finite number > 0 [s]")
+            raise OptionsError(f"time_limit: expected a finite number > 0 [s], got {time_limit}")
         self.time_limit = float(time_limit)
         self.constraints = Constraints(system, self.options)
 
@@ -63,7 +64,7 @@ class DirectServo:
         try:
             st = sys_.evaluate(np.asarray(q_init, dtype=float))
         except ReactionlessError as exc:
-            raise ValueError(f"invalid start: {exc}") from exc
+            raise ConfigurationError(f"invalid start: {exc}") from exc
         qs, vs, sdots, mus, feats = (
             [st.robot.q.copy()],
             [np.zeros(sys_.robot.nv)],
@@ -74,6 +75,7 @@ class DirectServo:
         cause0 = self.constraints.check(st)
         steps = int(round(self.time_limit / o.dt))
         outcome = None
+        violation = None
         k = 0
         if cause0:
             outcome = Outcome(
@@ -108,6 +110,7 @@ class DirectServo:
                 st.features,
             )
             if not step.ok:
+                violation = self._violation(st, sdot, len(qs))
                 rej[step.cause] += 1
                 label = step.cause.replace("_", " ")
                 outcome = Outcome(
@@ -153,4 +156,27 @@ class DirectServo:
             "tree_q": q,
             "tree_mu": traj.mu,
         }
-        return PlanResult(outcome, traj, stats, s_d.copy(), sys_.feature_names, S, None, tree)
+        return PlanResult(
+            outcome, traj, stats, s_d.copy(), sys_.feature_names, S, None, tree, violation
+        )
+
+    def _violation(self, st: SystemState, sdot: np.ndarray, row: int) -> Violation:
+        """The sample that broke a constraint in the step from ``st`` (the trajectory's row
+        ``row - 1``): the step is replayed one substep at a time (the same operations as
+        :func:`integrate_step`, so the same numbers) up to the substep that fails."""
+        o = self.options
+        sys_ = self.system
+        h = o.dt / o.substeps
+        for j in range(o.substeps):
+            step = integrate_step(
+                sys_, self.constraints, st.robot.q, st.law.J_r, st.B_r, sdot, h, 1
+            )
+            if not step.ok:
+                q = sys_.robot.integrate(st.robot.q, st.velocity(sdot), h)
+                try:
+                    features = sys_.features(q)
+                except ReactionlessError:
+                    features = np.full(sys_.m, np.nan)
+                return Violation(step.cause, (row + j) * h, np.array(q), np.array(features))
+            st = step.end.state
+        raise AssertionError("the replayed step holds every constraint")  # pragma: no cover

@@ -8,14 +8,22 @@ from typing import Any, Literal
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["Outcome", "PlanStats", "Trajectory", "PlanResult"]
+__all__ = ["Outcome", "PlanStats", "Trajectory", "PlanResult", "Violation", "STATUSES"]
 
-Status = Literal["success", "failure", "interrupted"]
+Status = Literal["success", "unsettled", "failure", "interrupted"]
+#: Every outcome status (docs/plan-file.md): ``success`` (goal radius reached and, with
+#: settling, at rest), ``unsettled`` (goal radius reached but settling to rest did not finish:
+#: the time budget, the step limit or a constraint stopped it), ``failure`` (the goal was not
+#: reached: budget exhausted, invalid start or goal, constraint violated by the direct servo),
+#: ``interrupted`` (asked to stop).
+STATUSES: tuple[str, ...] = ("success", "unsettled", "failure", "interrupted")
+_SETTLING_INTERRUPTED = "settling interrupted"
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """``status`` is ``"success"``, ``"failure"`` or ``"interrupted"``; ``reason`` says why."""
+    """``status`` is one of :data:`STATUSES`; ``reason`` says why. Only ``success`` is a
+    success: an ``unsettled`` plan reaches the goal radius but does not end at rest."""
 
     status: Status
     reason: str
@@ -23,6 +31,37 @@ class Outcome:
     @property
     def success(self) -> bool:
         return self.status == "success"
+
+    @classmethod
+    def goal_reached(cls, iterations: int, settle_note: str = "") -> Outcome:
+        """The outcome of a run whose tree reached the goal radius after ``iterations``.
+
+        ``settle_note`` is why settling stopped early ("" when the path ends at rest or
+        settling is off): then the status is ``unsettled``, or ``interrupted`` when the stop
+        was asked for during settling."""
+        reason = f"reached the goal radius after {iterations} iterations"
+        if not settle_note:
+            return cls("success", reason)
+        status: Status = "interrupted" if settle_note == _SETTLING_INTERRUPTED else "unsettled"
+        return cls(status, f"{reason}; {settle_note}")
+
+
+@dataclass(frozen=True, eq=False)
+class Violation:
+    """The first sample that broke a constraint (direct servo): where the run stopped.
+
+    Attributes:
+        constraint: the violated constraint (``joint_limit``, ``field_of_view``, ``numerical``,
+            ``singularity``).
+        time: time of the sample [s] (on the trajectory's clock: the next row's time).
+        q: (nq,) configuration of the sample (Pinocchio free-flyer form).
+        features: (m,) features measured there [px, px^2] (NaN when they cannot be computed).
+    """
+
+    constraint: str
+    time: float
+    q: np.ndarray
+    features: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,7 +158,8 @@ class PlanStats:
 @dataclass(frozen=True, eq=False)
 class PlanResult:
     """Everything a run returns. Failure is a result, never an exception: on failure the
-    trajectory leads to the best node reached."""
+    trajectory leads to the best node reached. ``violation`` is the sample that stopped a
+    direct servo on a constraint (``None`` otherwise)."""
 
     outcome: Outcome
     trajectory: Trajectory
@@ -129,6 +169,7 @@ class PlanResult:
     feature_scale: np.ndarray
     seed: int | None
     tree: dict[str, np.ndarray] = field(repr=False)
+    violation: Violation | None = None
 
     @property
     def success(self) -> bool:

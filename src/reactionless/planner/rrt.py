@@ -180,8 +180,7 @@ class ImageSpaceRRT:
                 last, note = self._settle(
                     tree, goal_node, z_d, S, counters, t0 + o.time_limit, should_stop
                 )
-            reason = f"reached the goal radius after {it} iterations"
-            return finish(Outcome("success", reason + (f"; {note}" if note else "")), last, it)
+            return finish(Outcome.goal_reached(it, note), last, it)
         assert outcome is not None
         return finish(outcome, best, it)
 
