@@ -847,6 +847,13 @@ CASES: list[Case] = [
         args_only("reproduce", "--rows", "symmetric:x", "--out", "r"),
     ),
     Case(
+        "cli-seeds-huge",
+        C,
+        "`reproduce --seeds 100000000000000000000`",
+        E + "--seeds: expected at most 100000 seeds per row, got 100000000000000000000",
+        args_only("reproduce", "--seeds", "100000000000000000000", "--out", "r"),
+    ),
+    Case(
         "cli-rows-empty",
         C,
         "`reproduce --rows ''`",

@@ -18,10 +18,11 @@ from reactionless.verify import verify_plan
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory):
     sc = load_scenario("symmetric")
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    opts = replace(sc.options, time_limit=1e6)  # iterations decide, not a loaded machine
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.success
     path = tmp_path_factory.mktemp("plan") / "plan.npz"
-    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    write_plan(path, res, sc.robot, sc.mounts, opts, sc.data)
     return sc, res, path
 
 

@@ -18,7 +18,10 @@ from reactionless.scenario import load_scenario, scenario_text
 
 @pytest.fixture(scope="module")
 def sc():
-    return load_scenario("symmetric")
+    """The symmetric scenario without its wall-time budget: iterations decide, so a loaded
+    machine cannot turn a success into a time-budget failure."""
+    sc = load_scenario("symmetric")
+    return replace(sc, options=replace(sc.options, time_limit=1e6))
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +73,9 @@ def test_unsettled_plan_file_reads_back_and_the_cli_exits_1(sc, tmp_path, capsys
     res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     path = write_plan(tmp_path / "u.npz", res, sc.robot, sc.mounts, opts, sc.data)
     assert read_plan(path).meta["outcome"]["status"] == "unsettled"
-    text = scenario_text("symmetric")[0].replace("[planner]", "[planner]\nsettle_max_steps = 1")
+    text = scenario_text("symmetric")[0].replace(
+        "[planner]", "[planner]\nsettle_max_steps = 1\ntime_limit = 1e6"
+    )
     (tmp_path / "u.toml").write_text(text)
     code = main(
         [

@@ -62,8 +62,7 @@ def check_writable(path: Path | str, option: str = "--out", example: str = "plan
         )
     if path.is_dir():
         raise PlanFileError(
-            f"{option} {str(path)!r} is a folder; give a file name such as "
-            f"{str(path / example)!r}"
+            f"{option} {str(path)!r} is a folder; give a file name such as {str(path / example)!r}"
         )
     if not parent.is_dir():
         what = "is not a folder" if parent.exists() else "does not exist"

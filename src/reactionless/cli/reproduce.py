@@ -19,6 +19,10 @@ from reactionless.cli.common import (
 )
 from reactionless.errors import OptionsError
 
+#: More seeds per row than anyone runs (20 give docs/results.md): a typo such as ``1e20`` would
+#: otherwise build the job list until memory runs out.
+MAX_SEEDS = 100_000
+
 
 def register(sub) -> None:
     rp = sub.add_parser(
@@ -56,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
     check_folder(args.out, "--out")
     if args.seeds < 1 or (args.workers is not None and args.workers < 1):
         raise OptionsError("--seeds and --workers must be >= 1")
+    if args.seeds > MAX_SEEDS:
+        raise OptionsError(f"--seeds: expected at most {MAX_SEEDS} seeds per row, got {args.seeds}")
     workers = args.workers or os.cpu_count() or 1
     rows_sel: list[tuple[str, int]] = list(ROWS)
     if args.rows is not None:
