@@ -141,5 +141,8 @@ def test_signal_during_plan_saves_the_partial_plan(tmp_path, sig):
     assert summary["status"] == "interrupted"
     plan = read_plan(tmp_path / "plan.npz")
     assert plan.meta["outcome"]["status"] == "interrupted"
-    assert plan.meta["stats"]["iterations"] > 0
+    # the partial as far as it got (the signal may come before the first iteration)
+    n = plan.meta["stats"]["iterations"]
+    assert plan.meta["outcome"]["reason"] == f"interrupted after {n} iterations"
+    assert plan.n_samples >= 1
     assert not list(tmp_path.glob(".*.tmp"))

@@ -19,6 +19,10 @@ from reactionless.cli.common import (
 )
 from reactionless.errors import OptionsError
 
+#: More seeds per row than anyone runs (20 give docs/results.md): a typo such as ``1e20`` would
+#: otherwise build the job list until memory runs out.
+MAX_SEEDS = 100_000
+
 
 def register(sub) -> None:
     rp = sub.add_parser(
@@ -67,15 +71,19 @@ def register(sub) -> None:
 
 
 def _parse_rows(text: str | None) -> list[tuple[str, int]] | None:
-    if not text:
+    """``--rows NAME[:FEATURES],...`` (features default to 6); ``None`` keeps every row. An
+    empty or malformed item is an error, never a silent "all rows"."""
+    if text is None:
         return None
     out = []
     for item in text.split(","):
-        name, _, nf = item.partition(":")
+        name, _, nf = item.strip().partition(":")
         try:
+            if not name:
+                raise ValueError
             out.append((name, int(nf or 6)))
         except ValueError:
-            raise OptionsError(f"--rows {item!r}: expected SCENARIO:FEATURES") from None
+            raise OptionsError(f"--rows {item!r}: expected SCENARIO[:FEATURES]") from None
     return out
 
 
@@ -99,9 +107,11 @@ def run(args: argparse.Namespace) -> int:
     from reactionless.reproduce import DEFAULT_SUITE, load_suite, reproduce, select
 
     out = Path(args.out)
-    check_folder(out, "--out")
+    check_folder(args.out, "--out")
     if args.seeds < 1 or (args.workers is not None and args.workers < 1):
         raise OptionsError("--seeds and --workers must be >= 1")
+    if args.seeds > MAX_SEEDS:
+        raise OptionsError(f"--seeds: expected at most {MAX_SEEDS} seeds per row, got {args.seeds}")
     rows = _parse_rows(args.rows)
     spec = select(load_suite(args.suite, args.seeds), rows, extras=not args.no_extras)
     command = f"reactionless reproduce --seeds {args.seeds} --out {args.out}"
