@@ -10,6 +10,7 @@ import pytest
 from reactionless.errors import OptionsError
 from reactionless.planner import (
     ImageSpaceRRT,
+    ParentSelector,
     PlannerOptions,
     Tree,
     local_plan,
@@ -24,36 +25,57 @@ def sym():
     return load_scenario("symmetric")
 
 
-# -- direction and distance criteria ------------------------------------------------------------
+# -- direction and distance criteria, through the planner's selector ---------------------------
+def _tree(z, parent):
+    t = Tree(len(z[0]), 1, 1)
+    for zi, p in zip(z, parent, strict=True):
+        m = len(zi)
+        t.add(
+            int(p),
+            np.asarray(zi, float),
+            np.zeros(m),
+            np.zeros(1),
+            np.zeros((1, m)),
+            np.zeros((6, m)),
+            1.0,
+        )
+    return t
+
+
 def test_direction_cone_inside_outside_and_root():
     # root at 0; node 1 heads along +x from the root; node 2 heads along +y from node 1
     z = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
     parent = np.array([-1, 0, 1])
     alpha = np.deg2rad(30)
     c = np.cos(alpha)
-    # goal 29 deg off node 1's heading: inside its cone; 31 deg: outside
-    for ang, inside in ((29.0, True), (31.0, False)):
+    t2 = _tree(z[:2], parent[:2])
+    # goal 29 deg off node 1's heading: node 1 (nearest) passes its cone; 31 deg: only the root
+    for ang, chosen in ((29.0, 1), (31.0, 0)):
         a = np.deg2rad(ang)
         g = z[1] + 10 * np.array([np.cos(a), np.sin(a)])
-        m = direction_mask(z[:2], parent[:2], g, c)
-        assert m[0]  # the root is always a candidate
-        assert m[1] == inside
+        assert direction_mask(z[:2], parent[:2], g, c)[1] == (chosen == 1)  # the reference agrees
+        choice = ParentSelector().select(t2, 2, g, c)
+        assert choice.node == chosen and choice.root_only == (chosen == 0)
+        assert ParentSelector().select(t2, 2, g, None).node == 1  # no criterion: the nearest
+    t = _tree(z, parent)
     # a goal behind every node: only the root remains
-    choice = select_parent(z, parent, np.array([-5.0, -5.0]), c)
+    choice = ParentSelector().select(t, 3, np.array([-5.0, -5.0]), c)
     assert choice.node == 0 and choice.root_only
     # without the criterion the nearest node wins
-    assert select_parent(z, parent, np.array([1.1, 1.2]), None).node == 2
-    # with it, node 2 (heading +y) accepts a goal straight ahead
-    assert select_parent(z, parent, np.array([1.0, 3.0]), c).node == 2
+    assert ParentSelector().select(t, 3, np.array([1.1, 1.2]), None).node == 2
+    # with it, node 2 (heading +y) accepts a goal straight ahead, and refuses one behind it
+    assert ParentSelector().select(t, 3, np.array([1.0, 3.0]), c).node == 2
+    assert ParentSelector().select(t, 3, np.array([1.05, 0.5]), c).node == 0
 
 
-def test_select_parent_respects_exclusion():
-    z = np.array([[0.0, 0.0], [1.0, 0.0]])
-    parent = np.array([-1, 0])
+def test_parent_selection_respects_exclusion():
+    t = _tree([[0.0, 0.0], [1.0, 0.0]], [-1, 0])
     g = np.array([2.0, 0.0])
-    assert select_parent(z, parent, g, None).node == 1
-    assert select_parent(z, parent, g, None, exclude=np.array([False, True])).node == 0
-    assert select_parent(z, parent, g, None, exclude=np.array([True, True])).node == -1
+    sel = ParentSelector()
+    assert sel.select(t, 2, g, None).node == 1
+    assert sel.select(t, 2, g, None, exclude=np.array([False, True])).node == 0
+    assert sel.select(t, 2, g, None, exclude=np.array([True, True])).node == -1
+    assert sel.select(t, 2, g, np.cos(0.5), exclude=np.array([True, True])).node == -1
 
 
 # -- local planner (eq. 3) ----------------------------------------------------------------------
@@ -252,8 +274,6 @@ def test_table_ii_rows_plan_with_seed_0(name, features):
 def test_parent_selector_matches_the_brute_force_criteria():
     """The indexed selector (k-d tree past kd_min nodes, scanned tail) returns exactly what the
     vectorised reference of eqs. 1-2 returns, with and without the cone and exclusions."""
-    from reactionless.planner.criteria import ParentSelector
-
     rng = np.random.default_rng(51)
     n = 3000
     t = Tree(6, 1, 1, capacity=16)
