@@ -294,3 +294,15 @@ def test_parent_selector_matches_the_brute_force_criteria():
                 )
                 got = sel.select(t, size, z_r, ca, ex)
                 assert got == ref
+
+
+def test_feature_scale_makes_one_unit_one_pixel_of_the_side():
+    """Scaled units: the area divided by ``2 sqrt(a_d)``, so a square growing by 1 px of side
+    moves about 1 scaled unit; coordinates stay in pixels; per camera."""
+    from reactionless.vision import feature_scale
+
+    s_d = np.array([300.0, 200.0, 100.0**2, 310.0, 190.0, 320.0, 240.0, 50.0**2, 1.0, 2.0])
+    S = feature_scale(s_d, 2)
+    np.testing.assert_array_equal(S[[0, 1, 3, 4, 5, 6, 8, 9]], 1.0)
+    assert S[2] * (101.0**2 - 100.0**2) == pytest.approx(1.005)
+    assert S[7] * (51.0**2 - 50.0**2) == pytest.approx(1.01)
