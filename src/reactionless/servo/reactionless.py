@@ -65,19 +65,24 @@ class ReactionlessMap:
 
 @dataclass(frozen=True)
 class ReactionlessSolution:
-    """Output of :meth:`ReactionlessLaw.solve`.
-
-    Attributes:
-        theta_dot: joint rates (n,) [rad/s].
-        mu: singularity index (eq. 9) [(kg m^2)^3].
-        primary_rank: numerical rank of ``J1``.
-        secondary_rank: numerical rank of ``J_s = I~_bm P`` (3 when the law is regular).
-    """
+    """Output of :meth:`ReactionlessLaw.solve`: joint rates ``theta_dot`` (n,) [rad/s] and the
+    :class:`ReactionlessMap` that gave them (``mu`` and the ranks are read from it)."""
 
     theta_dot: np.ndarray
-    mu: float
-    primary_rank: int
-    secondary_rank: int
+    map: ReactionlessMap
+
+    @property
+    def mu(self) -> float:
+        """Singularity index (eq. 9) [(kg m^2)^3]."""
+        return self.map.mu
+
+    @property
+    def primary_rank(self) -> int:
+        return self.map.primary_rank
+
+    @property
+    def secondary_rank(self) -> int:
+        return self.map.secondary_rank
 
 
 @dataclass(frozen=True)
@@ -113,7 +118,7 @@ class ReactionlessLaw:
         if not np.all(np.isfinite(s_dot)):
             raise NumericalError("feature velocity has non-finite entries")
         mp = self.map(J1, coupling_inertia)
-        return ReactionlessSolution(mp.J_r @ s_dot, mp.mu, mp.primary_rank, mp.secondary_rank)
+        return ReactionlessSolution(mp.J_r @ s_dot, mp)
 
     def singularity_index(self, J1: np.ndarray, coupling_inertia: np.ndarray) -> float:
         """``mu = sqrt(det(J_s J_s^T))`` (eq. 9) [(kg m^2)^3] at one configuration (the ``mu``
