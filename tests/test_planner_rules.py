@@ -148,6 +148,17 @@ def test_settling_brings_the_plan_to_rest(sym, settled):
     assert max(np.linalg.norm(before[a]) for a in sym.robot.arm_joints) > o.settle_joint_velocity
 
 
+def test_settling_waits_for_the_joint_rates(sym):
+    """With ``settle_error`` as wide as the radius the error holds on arrival: settling still
+    continues until every arm's joint rates are below ``settle_joint_velocity``."""
+    o = replace(sym.options, settle_error=sym.options.radius)
+    res = _plan(sym, goal_bias_period=2, max_iterations=400, settle_error=o.settle_error)
+    assert res.success and res.stats.settle_steps > 0
+    tr = res.trajectory
+    for arm in sym.robot.arm_joints:
+        assert np.linalg.norm(tr.joint_velocities[-1][arm]) < o.settle_joint_velocity
+
+
 def test_settling_can_be_switched_off_and_is_capped(sym):
     off = _plan(sym, goal_bias_period=2, max_iterations=400, settle=False)
     assert off.success and off.stats.settle_steps == 0

@@ -133,7 +133,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "return rates_ok and float(",
         "return float(",
         "settling: joint rates not required at rest",
-        RULES + "test_settling_brings_the_plan_to_rest",
+        RULES + "test_settling_waits_for_the_joint_rates",
     ),
     M(
         "settle-error",
