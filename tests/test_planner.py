@@ -206,7 +206,7 @@ def test_same_seed_same_plan_bit_for_bit(sym):
 
 
 def test_invalid_start_is_a_failure_outcome(sym):
-    opts = replace(sym.options, mu_min=1e12)
+    opts = replace(sym.options, mu_min=1e12, max_iterations=50)  # a mutant fails fast
     res = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features)
     assert res.outcome.status == "failure" and res.outcome.reason.startswith("invalid start")
     assert len(res.trajectory) == 1

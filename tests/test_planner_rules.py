@@ -215,3 +215,12 @@ def test_substeps_give_samples_at_each_part(sym):
     assert tr.time[1] == pytest.approx(sym.options.dt / n)
     # within an edge the joint rates change: the map was re-evaluated at each part's start
     assert not np.array_equal(tr.v[1, 6:], tr.v[2, 6:])
+
+
+def test_trajectory_velocities_integrate_to_the_next_sample(sym, settled):
+    """Each sample's velocity (the parent's map applied to the edge's feature rate) takes the
+    previous configuration to it, bit for bit (the step the planner took)."""
+    tr = settled.trajectory
+    robot = sym.robot
+    for k in range(1, len(tr)):
+        np.testing.assert_array_equal(robot.integrate(tr.q[k - 1], tr.v[k], tr.dt), tr.q[k])
