@@ -11,14 +11,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def _load():
-    sys.path.insert(0, str(ROOT / "tools"))
-    try:
-        spec = importlib.util.spec_from_file_location("mutate", ROOT / "tools" / "mutate.py")
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules["mutate"] = mod  # dataclasses look their module up
-        spec.loader.exec_module(mod)
-    finally:
-        sys.path.remove(str(ROOT / "tools"))
+    spec = importlib.util.spec_from_file_location("mutate", ROOT / "tools" / "mutate.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["mutate"] = mod  # dataclasses look their module up
+    spec.loader.exec_module(mod)
     return mod
 
 
@@ -31,7 +27,7 @@ def test_the_mutation_table_matches_the_code_tests_and_readme():
 def test_the_check_sees_a_stale_entry(tmp_path):
     mutate = _load()
     m = mutate.MUTATIONS[0]
-    stale = (type(m)(m.name, m.file, m.old + "  # gone", m.new, m.tests, m.what),)
+    stale = (mutate.Mutation(m.name, m.file, m.old + "  # gone", m.new, m.tests, m.what),)
     problems = mutate.check(ROOT, stale)
     assert any("occurs 0 times" in p for p in problems)
     assert any("out of date" in p for p in problems)
