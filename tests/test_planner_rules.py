@@ -224,3 +224,28 @@ def test_trajectory_velocities_integrate_to_the_next_sample(sym, settled):
     robot = sym.robot
     for k in range(1, len(tr)):
         np.testing.assert_array_equal(robot.integrate(tr.q[k - 1], tr.v[k], tr.dt), tr.q[k])
+
+
+def test_random_goals_come_from_the_sampler_box_with_the_margin(sym):
+    """Every goal behind a node (recovered from eq. 3) is ``s_d`` or inside the sampler's box
+    built from the start's view, the goal and the planner's ``image_margin``; the box is tight."""
+    from reactionless.planner import FeatureSampler
+
+    res = _plan(sym, a_bound=1e9, max_iterations=150, settle=False, image_margin=20.0)
+    system = sym.system()
+    st0 = system.evaluate(sym.q_init)
+    box = FeatureSampler(
+        [m.camera for m in system.mounts],
+        list(st0.observations),
+        [sym.desired_features[sl] for sl in system.camera_slices()],
+        20.0,
+    )
+    _, _, z_r = _recovered_goals(res, sym.options.gain, sym.options.beta)
+    s_r = z_r / res.feature_scale
+    is_goal = np.all(np.abs(s_r - sym.desired_features) <= 1e-6 * (1 + np.abs(s_r)), axis=1)
+    tol = 1e-6 * (1 + np.abs(box.high))
+    inside = np.all((s_r >= box.low - tol) & (s_r <= box.high + tol), axis=1)
+    assert inside[~is_goal].all() and (~is_goal).sum() > 100
+    span = box.high - box.low
+    assert (s_r[~is_goal].min(axis=0) < box.low + 0.1 * span).all()
+    assert (s_r[~is_goal].max(axis=0) > box.high - 0.1 * span).all()
