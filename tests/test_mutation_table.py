@@ -31,3 +31,9 @@ def test_the_check_sees_a_stale_entry(tmp_path):
     problems = mutate.check(ROOT, stale)
     assert any("occurs 0 times" in p for p in problems)
     assert any("out of date" in p for p in problems)
+
+
+def test_every_test_file_is_described_in_the_readme():
+    text = (ROOT / "tests" / "README.md").read_text()
+    missing = [p.name for p in sorted((ROOT / "tests").glob("*.py")) if f"`{p.name}`" not in text]
+    assert missing == []

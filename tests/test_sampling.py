@@ -42,7 +42,7 @@ def test_bounds_of_centroid_area_and_polar_corner():
     0.8 sqrt(a); margin 10 px."""
     s_d = _desired((300.0, 200.0), 4e4, 165.0, 0.8)
     sp = FeatureSampler([CAM], [_observation()], [s_d], image_margin=10.0)
-    assert sp.k == 5
+    assert sp.low.shape == sp.high.shape == (5,)
     m = 100.0 + 10.0  # the larger half extent plus the margin
     np.testing.assert_allclose(
         sp.low,
@@ -119,7 +119,7 @@ def test_samples_fill_the_box_and_corners_are_polar_about_the_sampled_centroid()
 def test_three_features_sample_centroid_and_area_only():
     obs = _observation(FeatureSpec())
     sp = FeatureSampler([CAM], [obs], [np.array([300.0, 200.0, 4e4])], image_margin=10.0)
-    assert sp.k == 3 and sp.low.shape == (3,)
+    assert sp.low.shape == sp.high.shape == (3,)
     s = sp.sample(np.random.default_rng(0))
     assert ((s >= sp.low) & (s <= sp.high)).all()
 
