@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -259,7 +260,8 @@ def test_integrated_feature_update_reports_drift(sym):
 @pytest.mark.parametrize(("name", "features"), TABLE_II_ROWS)
 def test_table_ii_rows_plan_with_seed_0(name, features):
     sc = load_scenario(name, features=features)
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    opts = replace(sc.options, time_limit=math.inf)  # iterations bound it, not a loaded clock
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.success, res.outcome.reason
     tr = res.trajectory
     _, w = tr.base_velocities_world()

@@ -22,6 +22,9 @@ def sym():
 
 
 def _plan(sc, seed=0, **options):
+    """A plan bounded by iterations only (no wall-clock budget: a loaded machine must not change
+    the outcome)."""
+    options.setdefault("time_limit", math.inf)
     return ImageSpaceRRT(sc.system(), replace(sc.options, **options)).plan(
         sc.q_init, sc.desired_features, seed=seed
     )
