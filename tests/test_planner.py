@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from reactionless.errors import OptionsError
 from reactionless.planner import (
     ImageSpaceRRT,
+    ParentSelector,
     PlannerOptions,
     Tree,
     local_plan,
@@ -24,36 +26,57 @@ def sym():
     return load_scenario("symmetric")
 
 
-# -- direction and distance criteria ------------------------------------------------------------
+# -- direction and distance criteria, through the planner's selector ---------------------------
+def _tree(z, parent):
+    t = Tree(len(z[0]), 1, 1)
+    for zi, p in zip(z, parent, strict=True):
+        m = len(zi)
+        t.add(
+            int(p),
+            np.asarray(zi, float),
+            np.zeros(m),
+            np.zeros(1),
+            np.zeros((1, m)),
+            np.zeros((6, m)),
+            1.0,
+        )
+    return t
+
+
 def test_direction_cone_inside_outside_and_root():
     # root at 0; node 1 heads along +x from the root; node 2 heads along +y from node 1
     z = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
     parent = np.array([-1, 0, 1])
     alpha = np.deg2rad(30)
     c = np.cos(alpha)
-    # goal 29 deg off node 1's heading: inside its cone; 31 deg: outside
-    for ang, inside in ((29.0, True), (31.0, False)):
+    t2 = _tree(z[:2], parent[:2])
+    # goal 29 deg off node 1's heading: node 1 (nearest) passes its cone; 31 deg: only the root
+    for ang, chosen in ((29.0, 1), (31.0, 0)):
         a = np.deg2rad(ang)
         g = z[1] + 10 * np.array([np.cos(a), np.sin(a)])
-        m = direction_mask(z[:2], parent[:2], g, c)
-        assert m[0]  # the root is always a candidate
-        assert m[1] == inside
+        assert direction_mask(z[:2], parent[:2], g, c)[1] == (chosen == 1)  # the reference agrees
+        choice = ParentSelector().select(t2, 2, g, c)
+        assert choice.node == chosen and choice.root_only == (chosen == 0)
+        assert ParentSelector().select(t2, 2, g, None).node == 1  # no criterion: the nearest
+    t = _tree(z, parent)
     # a goal behind every node: only the root remains
-    choice = select_parent(z, parent, np.array([-5.0, -5.0]), c)
+    choice = ParentSelector().select(t, 3, np.array([-5.0, -5.0]), c)
     assert choice.node == 0 and choice.root_only
     # without the criterion the nearest node wins
-    assert select_parent(z, parent, np.array([1.1, 1.2]), None).node == 2
-    # with it, node 2 (heading +y) accepts a goal straight ahead
-    assert select_parent(z, parent, np.array([1.0, 3.0]), c).node == 2
+    assert ParentSelector().select(t, 3, np.array([1.1, 1.2]), None).node == 2
+    # with it, node 2 (heading +y) accepts a goal straight ahead, and refuses one behind it
+    assert ParentSelector().select(t, 3, np.array([1.0, 3.0]), c).node == 2
+    assert ParentSelector().select(t, 3, np.array([1.05, 0.5]), c).node == 0
 
 
-def test_select_parent_respects_exclusion():
-    z = np.array([[0.0, 0.0], [1.0, 0.0]])
-    parent = np.array([-1, 0])
+def test_parent_selection_respects_exclusion():
+    t = _tree([[0.0, 0.0], [1.0, 0.0]], [-1, 0])
     g = np.array([2.0, 0.0])
-    assert select_parent(z, parent, g, None).node == 1
-    assert select_parent(z, parent, g, None, exclude=np.array([False, True])).node == 0
-    assert select_parent(z, parent, g, None, exclude=np.array([True, True])).node == -1
+    sel = ParentSelector()
+    assert sel.select(t, 2, g, None).node == 1
+    assert sel.select(t, 2, g, None, exclude=np.array([False, True])).node == 0
+    assert sel.select(t, 2, g, None, exclude=np.array([True, True])).node == -1
+    assert sel.select(t, 2, g, np.cos(0.5), exclude=np.array([True, True])).node == -1
 
 
 # -- local planner (eq. 3) ----------------------------------------------------------------------
@@ -184,7 +207,7 @@ def test_same_seed_same_plan_bit_for_bit(sym):
 
 
 def test_invalid_start_is_a_failure_outcome(sym):
-    opts = replace(sym.options, mu_min=1e12)
+    opts = replace(sym.options, mu_min=1e12, max_iterations=50)  # a mutant fails fast
     res = ImageSpaceRRT(sym.system(), opts).plan(sym.q_init, sym.desired_features)
     assert res.outcome.status == "failure" and res.outcome.reason.startswith("invalid start")
     assert len(res.trajectory) == 1
@@ -237,7 +260,8 @@ def test_integrated_feature_update_reports_drift(sym):
 @pytest.mark.parametrize(("name", "features"), TABLE_II_ROWS)
 def test_table_ii_rows_plan_with_seed_0(name, features):
     sc = load_scenario(name, features=features)
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    opts = replace(sc.options, time_limit=math.inf)  # iterations bound it, not a loaded clock
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.success, res.outcome.reason
     tr = res.trajectory
     _, w = tr.base_velocities_world()
@@ -252,8 +276,6 @@ def test_table_ii_rows_plan_with_seed_0(name, features):
 def test_parent_selector_matches_the_brute_force_criteria():
     """The indexed selector (k-d tree past kd_min nodes, scanned tail) returns exactly what the
     vectorised reference of eqs. 1-2 returns, with and without the cone and exclusions."""
-    from reactionless.planner.criteria import ParentSelector
-
     rng = np.random.default_rng(51)
     n = 3000
     t = Tree(6, 1, 1, capacity=16)
@@ -274,3 +296,15 @@ def test_parent_selector_matches_the_brute_force_criteria():
                 )
                 got = sel.select(t, size, z_r, ca, ex)
                 assert got == ref
+
+
+def test_feature_scale_makes_one_unit_one_pixel_of_the_side():
+    """Scaled units: the area divided by ``2 sqrt(a_d)``, so a square growing by 1 px of side
+    moves about 1 scaled unit; coordinates stay in pixels; per camera."""
+    from reactionless.vision import feature_scale
+
+    s_d = np.array([300.0, 200.0, 100.0**2, 310.0, 190.0, 320.0, 240.0, 50.0**2, 1.0, 2.0])
+    S = feature_scale(s_d, 2)
+    np.testing.assert_array_equal(S[[0, 1, 3, 4, 5, 6, 8, 9]], 1.0)
+    assert S[2] * (101.0**2 - 100.0**2) == pytest.approx(1.005)
+    assert S[7] * (51.0**2 - 50.0**2) == pytest.approx(1.01)
