@@ -1,0 +1,196 @@
+"""A video of the animation: the same scene data as the page, drawn frame by frame with
+matplotlib (Agg) and encoded to MP4 (H.264 through ``imageio-ffmpeg``) or GIF (Pillow).
+
+Renderer ``"matplotlib"``: the 3-D view shows visuals as wireframes (box edges, cylinder axes,
+mesh bounding boxes), camera frusta, target plates, the base frame and the end-effector paths up
+to the current time; beside it, each camera's image with current and desired outlines and the
+centroid trail, as on the page.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
+
+from reactionless.animate.scene import Motion, scene_data  # noqa: E402
+from reactionless.errors import ReactionlessError  # noqa: E402
+
+__all__ = ["RENDERERS", "write_video"]
+
+RENDERERS = ("matplotlib",)
+_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
+
+
+def _pose(row: list[float], link: int) -> tuple[np.ndarray, np.ndarray]:
+    x = np.asarray(row[7 * link : 7 * link + 7])
+    return pin.Quaternion(x[6], x[3], x[4], x[5]).toRotationMatrix(), x[:3]
+
+
+def _visual_segments(v: dict[str, Any]) -> np.ndarray:
+    """(k, 2, 3) line segments of a visual in its link frame."""
+    R = pin.Quaternion(v["quat"][3], *v["quat"][:3]).toRotationMatrix()
+    p = np.asarray(v["xyz"])
+    if v["type"] == "cylinder":
+        h = v["length"] / 2
+        seg = np.array([[[0, 0, -h], [0, 0, h]]])
+    elif v["type"] == "sphere":
+        seg = np.zeros((1, 2, 3))
+    else:
+        if v["type"] == "box":
+            lo, hi = -np.asarray(v["size"]) / 2, np.asarray(v["size"]) / 2
+        else:
+            verts = np.asarray(v["vertices"]).reshape(-1, 3)
+            lo, hi = verts.min(axis=0), verts.max(axis=0)
+        c = np.array([[(lo, hi)[(i >> a) & 1][a] for a in range(3)] for i in range(8)])
+        seg = np.array([[c[i], c[j]] for i, j in _EDGES])
+    return seg @ R.T + p
+
+
+def _frames(n: int, max_frames: int) -> np.ndarray:
+    return np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
+
+
+def _draw(fig, D: dict[str, Any], i: int, segs: list[tuple[int, np.ndarray, float]], lims) -> None:
+    fig.clf()
+    ncam = len(D["cameras"])
+    ax = fig.add_axes((0.0, 0.0, 0.6, 0.92), projection="3d")
+    motions = [("planned", D["planned"], "C0")]
+    if D["executed"]:
+        motions.append(("executed", D["executed"], "C1"))
+    for key, M, col in motions:
+        j = min(i, len(M["poses"]) - 1)
+        row = M["poses"][j]
+        for link, seg, width in segs:
+            R, p = _pose(row, link)
+            for a, b in seg @ R.T + p:
+                ax.plot(*np.array([a, b]).T, color=col, lw=width, alpha=1.0 if key == "planned" else 0.5)
+        for path in M["ee_paths"]:
+            P = np.asarray(path)
+            ax.plot(*P[: j + 1].T, color="C2" if key == "planned" else "C1", lw=1.5)
+        for cam in D["cameras"]:
+            R, p = _pose(row, D["links"].index(cam["frame"]))
+            d = cam["frustum_depth"]
+            uv = [(-0.5, -0.5), (cam["width"] - 0.5, -0.5)]
+            uv += [(cam["width"] - 0.5, cam["height"] - 0.5), (-0.5, cam["height"] - 0.5)]
+            far = np.array([[(u - cam["cx"]) / cam["fx"] * d, (v - cam["cy"]) / cam["fy"] * d, d]
+                            for u, v in uv]) @ R.T + p
+            for c in far:
+                ax.plot(*np.array([p, c]).T, color="C4", lw=0.6)
+            ax.plot(*np.vstack([far, far[:1]]).T, color="C4", lw=0.6)
+    R, p = _pose(D["planned"]["poses"][i], D["links"].index(D["base_link"]))
+    for k, col in enumerate("rgb"):
+        ax.plot(*np.array([p, p + 0.6 * R[:, k]]).T, color=col, lw=2)
+    for cam in D["cameras"]:
+        t = np.asarray(cam["target"])
+        ax.plot(*np.vstack([t, t[:1]]).T, color="C3", lw=1.5)
+    c, r = lims
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=30, azim=-120)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    P = D["planned"]
+    status = "" if D["status"] == "success" else f" [{D['status'].upper()}]"
+    drift = f"base attitude drift {P['drift_deg'][i]:.2e} deg"
+    if D["executed"]:
+        drift += f" (executed {D['executed']['drift_deg'][min(i, len(D['executed']['drift_deg']) - 1)]:.2e})"
+    fig.suptitle(f"{D['title']}{status}   t = {P['time'][i]:.2f} s   {drift}", fontsize=10)
+    for k, cam in enumerate(D["cameras"]):
+        h = 0.86 / ncam
+        ia = fig.add_axes((0.64, 0.05 + (ncam - 1 - k) * (h + 0.02), 0.34, h))
+        W, H = cam["width"], cam["height"]
+        ia.add_patch(plt.Rectangle((-0.5, -0.5), W, H, fill=False, color="k", lw=1))
+        if cam["desired_px"]:
+            d = np.asarray(cam["desired_px"])
+            ia.plot(*np.vstack([d, d[:1]]).T, "--", color="C3", lw=1.5)
+        ia.plot(*cam["desired_centroid"], "x", color="C3", ms=8, mew=2)
+        for key, M, col in motions:
+            j = min(i, len(M["images"][k]["corners_px"]) - 1)
+            img = M["images"][k]
+            uv = np.asarray(img["corners_px"][j])
+            ia.plot(*np.vstack([uv, uv[:1]]).T, color=col, lw=2)
+            ia.plot(*np.asarray(img["centroid_px"][: j + 1]).T, color=col, lw=1)
+        ia.set_xlim(-0.5, W - 0.5)
+        ia.set_ylim(H - 0.5, -0.5)
+        ia.set_aspect("equal")
+        ia.set_title(f"camera {cam['name']}", fontsize=9)
+        ia.tick_params(labelsize=7)
+
+
+def _limits(D: dict[str, Any]) -> tuple[np.ndarray, float]:
+    pts = [np.asarray(c["target"]) for c in D["cameras"]]
+    pts += [np.asarray(p) for p in D["planned"]["ee_paths"]]
+    base = D["links"].index(D["base_link"])
+    pts.append(np.asarray([row[7 * base : 7 * base + 3] for row in D["planned"]["poses"]]))
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    return (lo + hi) / 2, float((hi - lo).max() / 2 * 1.1 + 0.5)
+
+
+def write_video(
+    motion: Motion,
+    out: str | Path,
+    renderer: str = "matplotlib",
+    fps: int = 15,
+    max_frames: int = 150,
+    mesh_dirs=(),
+) -> tuple[Path, str]:
+    """Render the animation to ``out`` (``.mp4`` or ``.gif``, written atomically); returns the
+    path and the renderer's name."""
+    path = Path(out)
+    ext = path.suffix.lower()
+    if ext not in (".mp4", ".gif"):
+        raise ReactionlessError(f"--video: {path.name}: choose a .mp4 or .gif file")
+    if renderer not in RENDERERS:
+        raise ReactionlessError(f"unknown renderer {renderer!r}; choose one of {RENDERERS}")
+    D = scene_data(motion, mesh_dirs)
+    segs = []
+    for v in D["visuals"]:
+        width = 1.0 if v["type"] in ("box", "mesh") else 3.0
+        segs.append((D["links"].index(v["link"]), _visual_segments(v), width))
+    lims = _limits(D)
+    fig = plt.figure(figsize=(12.8, 6.4), dpi=100)  # 1280 x 640 px, even for H.264
+    images = []
+    for i in _frames(len(D["planned"]["time"]), max_frames):
+        _draw(fig, D, int(i), segs, lims)
+        fig.canvas.draw()
+        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+    plt.close(fig)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=ext)
+    os.close(fd)
+    try:
+        if ext == ".mp4":
+            import imageio_ffmpeg
+
+            h, w = images[0].shape[:2]
+            writer = imageio_ffmpeg.write_frames(
+                tmp, (w, h), fps=fps, codec="libx264", pix_fmt_out="yuv420p", quality=6
+            )
+            writer.send(None)
+            for im in images:
+                writer.send(np.ascontiguousarray(im))
+            writer.close()
+        else:
+            from PIL import Image
+
+            frames = [Image.fromarray(im).quantize(colors=64) for im in images]
+            frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                           duration=int(1000 / fps), loop=0)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path, renderer
