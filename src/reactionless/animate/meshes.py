@@ -3,7 +3,7 @@
 A small reader, so that the animation needs no mesh library: it returns vertices [m, in the
 mesh file's own units times the URDF ``scale``] and triangle indices, which the page turns into a
 three.js ``BufferGeometry``. Polygons of more than three vertices (OBJ) are fanned into
-triangles. ``trimesh`` is used instead when it is installed and the format is another one.
+triangles. Other formats (COLLADA .dae) are refused with a one-line error: convert them.
 """
 
 from __future__ import annotations
@@ -69,15 +69,7 @@ def read_mesh(path: str | Path, scale=(1.0, 1.0, 1.0)) -> tuple[np.ndarray, np.n
         elif suffix == ".obj":
             v, f = _obj(data)
         else:
-            try:
-                import trimesh  # optional: the `mesh` extra
-            except ImportError:
-                raise MeshError(
-                    f"{p.name}: only STL and OBJ meshes are read without trimesh "
-                    "(pip install 'reactionless[mesh]')"
-                ) from None
-            m = trimesh.load(p, force="mesh")
-            v, f = np.asarray(m.vertices, float), np.asarray(m.faces, int)
+            raise MeshError(f"{p.name}: only STL and OBJ meshes are read; convert it to STL")
     except (ValueError, IndexError) as exc:
         raise MeshError(f"{p.name}: {exc}") from exc
     if f.size and (f.min() < 0 or f.max() >= len(v)):

@@ -275,5 +275,5 @@ window.addEventListener("resize", () => {
 
 setFrame(0);
 window.scene = scene;
-window.animation = { setFrame, play, pause, get frame() { return frame; }, nFrames: N, ready: true };
+window.animation = { setFrame, play, pause, Box3: THREE.Box3, get frame() { return frame; }, nFrames: N, ready: true };
 document.body.dataset.ready = "true";
