@@ -1,10 +1,14 @@
 """The paper's figures, drawn from a plan file alone (matplotlib, Agg backend).
 
-Names follow the paper: ``fig3_robot.png`` (robot at start and end with both end-effector
-paths), ``fig4a_camera1.png`` / ``fig4b_camera2.png`` (image-plane trajectories with initial and
+Names follow the paper: ``fig3_robot.png`` (robot at start and end, end-effector paths, camera
+frusta), ``fig4a_camera1.png`` / ``fig4b_camera2.png`` (image-plane trajectories with initial and
 desired outlines), ``fig4c_feature_error.png``, ``fig4d_base_angular_velocity.png``,
-``fig5a_joint_velocities.png``, ``fig5c_feature_velocities.png``, ``fig6_joint_angles.png``,
-``fig7b_mu.png``.
+``fig5a_joint_velocities.png``, ``fig5c_feature_velocities.png``, ``fig6_joint_angles.png``
+(deviation from the start; limits in the caption), ``fig7b_mu.png``, and
+``tree_camera<k>.png`` (the RRT in each image plane, when the plan holds its tree).
+
+Every title of a plan that did not reach the goal says so (``FAILED`` / ``INTERRUPTED``, the
+path is partial); legends sit outside the axes, never over data.
 """
 
 from __future__ import annotations
@@ -16,90 +20,232 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import pinocchio as pin  # noqa: E402
 
-from reactionless.planfile import PlanFile, atomic_write_bytes  # noqa: E402
+from reactionless.figures_3d import (  # noqa: E402
+    COLORS,
+    draw_frustum,
+    draw_model,
+    draw_robot,
+    robot_polylines,
+    save,
+    set_equal,
+)
+from reactionless.planfile import PlanFile  # noqa: E402
 from reactionless.servo import EyeInHandSystem  # noqa: E402
 from reactionless.vision import feature_scale  # noqa: E402
 
-__all__ = ["draw_figures", "robot_polylines", "draw_robot", "draw_model"]
+__all__ = ["draw_figures", "robot_polylines", "draw_robot", "draw_model", "plan_title"]
 
-DPI = 90
-COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-
-
-def _save(fig, path: Path) -> Path:
-    def write(f):
-        fig.savefig(f, dpi=DPI, format="png")
-
-    atomic_write_bytes(path, write)
-    plt.close(fig)
-    return path
+#: line styles cycled per feature: overlapping curves stay visible (a dashed line over a solid)
+STYLES = ["-", "--", ":", "-.", (0, (6, 2, 1, 2, 1, 2))]
+WIDTHS = [2.6, 2.0, 2.2, 1.6, 1.2]
 
 
-def _per_camera(t, values, names, slices, ylabel, title, path, zero_line=False) -> Path:
+def plan_title(plan: PlanFile, text: str) -> str:
+    """``text``, marked when the plan did not reach the goal (its path is partial)."""
+    outcome = plan.meta.get("outcome", {})
+    status = outcome.get("status", "success")
+    if status == "success":
+        return text
+    what = "FAILED" if status == "failure" else status.upper()
+    return f"{text}\n{what} plan, partial path: {outcome.get('reason', '')}"
+
+
+def _legend_below(ax, ncol: int = 3) -> None:
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=ncol, fontsize=7, frameon=False)
+
+
+def _styled(ax, t, y, j: int, **kw) -> None:
+    ax.plot(t, y, ls=STYLES[j % len(STYLES)], lw=WIDTHS[j % len(WIDTHS)], zorder=3 + j, **kw)
+
+
+def _per_camera(plan, t, values, names, slices, ylabel, title, path, zero_line=False) -> Path:
     """One panel per camera of per-feature time series (``values`` (N, m), camera blocks
     ``slices``)."""
     ncam = len(slices)
-    fig, axes = plt.subplots(1, ncam, figsize=(5 * ncam, 3.8), squeeze=False)
+    fig, axes = plt.subplots(1, ncam, figsize=(5 * ncam, 4.4), squeeze=False, layout="constrained")
     for k, sl in enumerate(slices):
         ax = axes[0, k]
-        for j in range(sl.start, sl.stop):
-            ax.plot(t, values[:, j], label=names[j])
         if zero_line:
             ax.axhline(0, color="k", lw=0.5)
+        for n, j in enumerate(range(sl.start, sl.stop)):
+            _styled(ax, t, values[:, j], n, label=names[j], color=COLORS[n % len(COLORS)])
         ax.set_xlabel("time [s]")
         ax.set_ylabel(ylabel)
         ax.set_title(f"camera {k + 1}")
-        ax.legend(fontsize=7)
-    fig.suptitle(title)
-    fig.tight_layout()
-    return _save(fig, path)
+        _legend_below(ax, ncol=min(sl.stop - sl.start, 5))
+    fig.suptitle(plan_title(plan, title))
+    return save(fig, path)
 
 
-def robot_polylines(robot, q: np.ndarray) -> list[np.ndarray]:
-    """World points [m] of each arm's chain, base origin to camera frame (one array per arm)."""
-    model, data = robot.model, robot.model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    lines = []
-    for frame in robot.camera_frames:
-        fid = model.getFrameId(frame)
-        joints = [j for j in model.supports[model.frames[fid].parentJoint] if j >= 1]
-        pts = [data.oMi[j].translation.copy() for j in joints]
-        pts.append(data.oMf[fid].translation.copy())
-        lines.append(np.array(pts))
-    return lines
-
-
-def _cube(ax, R: np.ndarray, p: np.ndarray, size: float, color: str, alpha: float) -> None:
-    h = size / 2
-    c = np.array([[x, y, z] for x in (-h, h) for y in (-h, h) for z in (-h, h)])
-    w = c @ R.T + p
-    for i in range(8):
-        for j in range(i + 1, 8):
-            if np.sum(np.abs(c[i] - c[j]) > 1e-9) == 1:
-                ax.plot(*w[[i, j]].T, color=color, alpha=alpha, lw=1)
-
-
-def _set_equal(ax, pts: np.ndarray) -> None:
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    c, r = (lo + hi) / 2, (hi - lo).max() / 2 * 1.05
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
-
-
-def draw_robot(ax, robot, q: np.ndarray, color: str, alpha: float = 1.0, label: str | None = None):
-    """Base cube and arms of ``robot`` at ``q`` on a 3-D axis; returns the points drawn."""
-    R = pin.Quaternion(q[3:7]).toRotationMatrix()
-    _cube(ax, R, q[:3], 0.5, color, alpha)
-    pts = [q[:3][None]]
-    for k, line in enumerate(robot_polylines(robot, q)):
-        ax.plot(
-            *line.T, "-o", color=color, alpha=alpha, ms=2.5, lw=2, label=label if k == 0 else None
+def _fig3(plan, robot, mounts, system, Q, out: Path) -> Path:
+    """Robot at start (grey, dashed) and end (colour), camera frusta at both, the end-effector
+    paths in the scene and, zoomed, one panel per arm."""
+    ncam = len(mounts)
+    fig = plt.figure(figsize=(11, 6.6), layout="constrained")
+    gs = fig.add_gridspec(ncam, 2, width_ratios=(2.2, 1))
+    ax = fig.add_subplot(gs[:, 0], projection="3d")
+    ok = plan.meta.get("outcome", {}).get("status", "success") == "success"
+    end_label = "end" if ok else "end of the partial path (goal not reached)"
+    pts = [draw_robot(ax, robot, Q[0], "0.55", 0.9, "start", ls="--", lw=1.2)]
+    pts.append(draw_robot(ax, robot, Q[-1], COLORS[0], 1.0, end_label))
+    obs0 = system.observe(robot.camera_poses(Q[0]))
+    paths = []
+    for k, m in enumerate(mounts):
+        depth = float(np.mean(obs0[k].depths))
+        M0, M1 = robot.frame_placement(Q[0], m.frame), robot.frame_placement(Q[-1], m.frame)
+        draw_frustum(ax, m.camera, M0, depth, "0.6", None, alpha=0.6)
+        far = draw_frustum(ax, m.camera, M1, depth, COLORS[4], "camera frusta" if k == 0 else None)
+        path = np.array([robot.frame_placement(qi, m.frame).translation for qi in Q])
+        paths.append(path)
+        ax.plot(*path.T, color=COLORS[2], lw=3, label="end-effector paths" if k == 0 else None)
+        tc = np.vstack([m.target.corners, m.target.corners[:1]])
+        ax.plot(*tc.T, color=COLORS[3], lw=2, label="targets" if k == 0 else None)
+        pts += [path, m.target.corners, far]
+    set_equal(ax, np.vstack(pts))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.view_init(elev=28, azim=-70)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.02), ncol=3, fontsize=8, frameon=False)
+    for k, path in enumerate(paths):
+        zx = fig.add_subplot(gs[k, 1], projection="3d")
+        zx.plot(*path.T, color=COLORS[2], lw=2.5)
+        zx.plot(*path[0], "o", color="0.4", ms=6)
+        zx.plot(*path[-1], "*", color=COLORS[0], ms=11)
+        set_equal(zx, path, margin=1.3)
+        zx.set_title(
+            f"arm {k + 1} end effector: start o, end *\n"
+            f"path length {np.linalg.norm(np.diff(path, axis=0), axis=1).sum():.3f} m",
+            fontsize=8,
         )
-        pts.append(line)
-    return np.vstack(pts)
+        zx.tick_params(labelsize=6)
+        zx.locator_params(nbins=3)
+    fig.suptitle(plan_title(plan, "Robot at start and end, end-effector paths (Fig. 3)"))
+    return save(fig, out / "fig3_robot.png")
+
+
+def _fig4_images(plan, mounts, obs, s_d, slices, out: Path) -> list[Path]:
+    a = plan.arrays
+    ok = plan.meta.get("outcome", {}).get("status", "success") == "success"
+    desired_px = a.get("desired_corners_px")
+    written = []
+    for k, m in enumerate(mounts):
+        fig, ax = plt.subplots(figsize=(6.4, 5.9), layout="constrained")
+        cam = m.camera
+        ax.add_patch(
+            plt.Rectangle((-0.5, -0.5), cam.width, cam.height, fill=False, color="k", lw=1)
+        )
+        step = max(1, len(obs) // 25)
+        for i in range(0, len(obs), step):
+            uv = obs[i][k].corners_px
+            ax.plot(
+                *np.vstack([uv, uv[:1]]).T,
+                color="0.75",
+                lw=0.6,
+                label="outlines along the path" if i == 0 else None,
+            )
+        cen = np.array([o[k].values[:2] for o in obs])
+        ax.plot(*cen.T, color=COLORS[0], lw=1.5, label="centroid path")
+        uv0 = obs[0][k].corners_px
+        ax.plot(*np.vstack([uv0, uv0[:1]]).T, color=COLORS[0], lw=2, label="initial")
+        uvf = obs[-1][k].corners_px
+        ax.plot(
+            *np.vstack([uvf, uvf[:1]]).T,
+            color=COLORS[2],
+            lw=1.5,
+            label="final" if ok else "last (goal not reached)",
+        )
+        if desired_px is not None:
+            uvd = desired_px[k]
+            ax.plot(*np.vstack([uvd, uvd[:1]]).T, "--", color=COLORS[3], lw=2, label="desired")
+        blk = s_d[slices[k]]
+        ax.plot(blk[0], blk[1], "x", color=COLORS[3], ms=9, mew=2, label="desired centroid")
+        ax.set_xlim(-0.5 - 0.05 * cam.width, cam.width * 1.05)
+        ax.set_ylim(cam.height * 1.05, -0.5 - 0.05 * cam.height)
+        ax.set_aspect("equal")
+        ax.set_xlabel("u [px]")
+        ax.set_ylabel("v [px]")
+        fig_id = f" (Fig. 4{'ab'[k]})" if k < 2 else ""
+        ax.set_title(plan_title(plan, f"Images in camera {k + 1} ({m.name}){fig_id}"))
+        _legend_below(ax, ncol=3)
+        written.append(save(fig, out / f"fig4{'abcdefgh'[k]}_camera{k + 1}.png"))
+    return written
+
+
+def _fig_tree(plan, mounts, slices, out: Path) -> list[Path]:
+    """The RRT of the plan in each camera's image plane: every edge parent -> child of the
+    centroids (px), the returned path on top."""
+    a = plan.arrays
+    if "tree_parent" not in a or "tree_features" not in a:
+        return []
+    parent = a["tree_parent"]
+    scale = a["feature_scale"] if "feature_scale" in a else np.ones(a["tree_features"].shape[1])
+    z = a["tree_features"] / scale  # [px]
+    s_d = a["desired_features"]
+    written = []
+    for k, m in enumerate(mounts):
+        fig, ax = plt.subplots(figsize=(6.4, 5.9), layout="constrained")
+        cam = m.camera
+        ax.add_patch(
+            plt.Rectangle((-0.5, -0.5), cam.width, cam.height, fill=False, color="k", lw=1)
+        )
+        child = np.flatnonzero(parent >= 0)
+        c = slices[k].start  # the centroid (u, v) leads each camera's block
+        xy = z[:, c : c + 2]
+        segs = np.stack([xy[parent[child]], xy[child]], axis=1)
+        from matplotlib.collections import LineCollection
+
+        ax.add_collection(
+            LineCollection(segs, colors="0.55", linewidths=0.5, label=f"tree ({len(parent)} nodes)")
+        )
+        ax.plot(*a["features"][:, c : c + 2].T, color=COLORS[0], lw=2, label="returned path")
+        ax.plot(*xy[0], "o", color=COLORS[0], ms=7, label="start")
+        ax.plot(s_d[c], s_d[c + 1], "x", color=COLORS[3], ms=10, mew=2, label="goal")
+        lo = np.minimum(xy.min(axis=0), s_d[c : c + 2])
+        hi = np.maximum(xy.max(axis=0), s_d[c : c + 2])
+        pad = 0.08 * (hi - lo).max() + 5
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(hi[1] + pad, lo[1] - pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel("centroid u [px]")
+        ax.set_ylabel("centroid v [px]")
+        ax.set_title(plan_title(plan, f"The RRT in the image of camera {k + 1} ({m.name})"))
+        _legend_below(ax, ncol=4)
+        written.append(save(fig, out / f"tree_camera{k + 1}.png"))
+    return written
+
+
+def _fig6(plan, robot, t, arms, joint_names, out: Path) -> Path:
+    """Joint angles as deviation from the start; the limits and the closest approach to them go
+    in the caption (on a +-pi axis the motion would look flat)."""
+    th = plan.arrays["joint_positions"]
+    dev = th - th[0]
+    fig, axes = plt.subplots(
+        1, len(arms), figsize=(5 * len(arms), 4.6), squeeze=False, layout="constrained"
+    )
+    for k, idx in enumerate(arms):
+        ax = axes[0, k]
+        ax.axhline(0, color="k", lw=0.5)
+        for n, j in enumerate(idx):
+            _styled(ax, t, dev[:, j], n, label=joint_names[j], color=COLORS[n % len(COLORS)])
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("joint angle - start [rad]")
+        ax.set_title(f"arm {k + 1}")
+        _legend_below(ax, ncol=4)
+    margin = np.minimum(th - robot.lower, robot.upper - th)  # (N, n) distance to a limit [rad]
+    i, j = np.unravel_index(np.argmin(margin), margin.shape)
+    lo, hi = robot.lower, robot.upper
+    same = np.allclose(lo, lo[0]) and np.allclose(hi, hi[0])
+    limits = f"[{lo[0]:.3f}, {hi[0]:.3f}] rad for every joint" if same else "per joint (URDF)"
+    caption = (
+        f"Joint limits {limits}; largest deviation from the start "
+        f"{np.abs(dev).max():.3g} rad; closest approach to a limit {margin[i, j]:.3g} rad "
+        f"({joint_names[j]} at t = {t[i]:.2f} s)."
+    )
+    fig.suptitle(plan_title(plan, "Joint angles, deviation from the start (Fig. 6)"))
+    fig.supxlabel(caption, fontsize=8)
+    return save(fig, out / "fig6_joint_angles.png")
 
 
 def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
@@ -117,66 +263,14 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
     S = feature_scale(s_d, specs)
     system = EyeInHandSystem(robot, mounts, specs)
     slices = system.camera_slices()
-    written = []
-
-    # Fig. 3: robot at start and end, end-effector paths, targets
-    fig = plt.figure(figsize=(7, 6))
-    ax = fig.add_subplot(projection="3d")
-    pts = [draw_robot(ax, robot, Q[0], "0.6", 0.8, "start")]
-    pts.append(draw_robot(ax, robot, Q[-1], COLORS[0], 1.0, "end"))
-    for k, m in enumerate(mounts):
-        path = np.array([robot.frame_placement(qi, m.frame).translation for qi in Q])
-        ax.plot(*path.T, color="green", lw=2, label="end-effector path" if k == 0 else None)
-        tc = np.vstack([m.target.corners, m.target.corners[:1]])
-        ax.plot(*tc.T, color="red", lw=1.5, label="targets" if k == 0 else None)
-        pts += [path, m.target.corners]
-    _set_equal(ax, np.vstack(pts))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.set_title("Robot at start and end (Fig. 3)")
-    ax.legend(loc="upper left", fontsize=8)
-    written.append(_save(fig, out / "fig3_robot.png"))
-
-    # Fig. 4a, 4b: image-plane trajectories
+    written = [_fig3(plan, robot, mounts, system, Q, out)]
     obs = [system.observe(robot.camera_poses(qi)) for qi in Q]
-    desired_px = a.get("desired_corners_px")
-    for k, m in enumerate(mounts):
-        fig, ax = plt.subplots(figsize=(6.4, 5.2))
-        cam = m.camera
-        ax.add_patch(
-            plt.Rectangle((-0.5, -0.5), cam.width, cam.height, fill=False, color="k", lw=1)
-        )
-        step = max(1, len(Q) // 25)
-        for i in range(0, len(Q), step):
-            uv = obs[i][k].corners_px
-            ax.plot(*np.vstack([uv, uv[:1]]).T, color="0.75", lw=0.6)
-        cen = np.array([o[k].values[:2] for o in obs])
-        ax.plot(*cen.T, color=COLORS[0], lw=1.5, label="centroid path")
-        uv0 = obs[0][k].corners_px
-        ax.plot(*np.vstack([uv0, uv0[:1]]).T, color=COLORS[0], lw=2, label="initial")
-        uvf = obs[-1][k].corners_px
-        ax.plot(*np.vstack([uvf, uvf[:1]]).T, color=COLORS[2], lw=1.5, label="final")
-        if desired_px is not None:
-            uvd = desired_px[k]
-            ax.plot(*np.vstack([uvd, uvd[:1]]).T, "--", color=COLORS[3], lw=2, label="desired")
-        blk = s_d[slices[k]]
-        ax.plot(blk[0], blk[1], "x", color=COLORS[3], ms=9, mew=2, label="desired centroid")
-        ax.set_xlim(-0.5 - 0.05 * cam.width, cam.width * 1.05)
-        ax.set_ylim(cam.height * 1.05, -0.5 - 0.05 * cam.height)
-        ax.set_aspect("equal")
-        ax.set_xlabel("u [px]")
-        ax.set_ylabel("v [px]")
-        ax.set_title(f"Images in camera {k + 1} ({m.name}) (Fig. 4{'ab'[k] if k < 2 else ''})")
-        ax.legend(fontsize=8, loc="best")
-        written.append(_save(fig, out / f"fig4{'abcdefgh'[k]}_camera{k + 1}.png"))
-
-    # Fig. 4c: feature error
-    err = (a["features"] - s_d) * S
+    written += _fig4_images(plan, mounts, obs, s_d, slices, out)
     written.append(
         _per_camera(
+            plan,
             t,
-            err,
+            (a["features"] - s_d) * S,
             names,
             slices,
             "feature error [px] (area scaled)",
@@ -186,56 +280,42 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
         )
     )
 
-    # Fig. 4d: base angular velocity
-    fig, ax = plt.subplots(figsize=(6, 3.8))
+    fig, ax = plt.subplots(figsize=(6, 4.4), layout="constrained")
     for j, c in enumerate("xyz"):
-        ax.plot(t, a["base_angular_velocity"][:, j], label=f"w_{c}")
+        _styled(ax, t, a["base_angular_velocity"][:, j], j, label=f"w_{c}", color=COLORS[j])
     ax.set_xlabel("time [s]")
     ax.set_ylabel("base angular velocity [rad/s]")
-    ax.set_title("Angular velocity of the base (Fig. 4d)")
+    ax.set_title(plan_title(plan, "Angular velocity of the base (Fig. 4d)"))
     ax.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    written.append(_save(fig, out / "fig4d_base_angular_velocity.png"))
+    _legend_below(ax)
+    written.append(save(fig, out / "fig4d_base_angular_velocity.png"))
 
     arms = [np.asarray(x) for x in plan.meta.get("arm_joints", [])] or list(robot.arm_joints)
     joint_names = plan.meta["joint_names"]
-    # Fig. 5a: joint velocities; Fig. 6: joint angles with limits
-    for fname, key, ylabel, title, limits in (
-        (
-            "fig5a_joint_velocities.png",
-            "joint_velocities",
-            "joint velocity [rad/s]",
-            "Joint velocities (Fig. 5a)",
-            False,
-        ),
-        (
-            "fig6_joint_angles.png",
-            "joint_positions",
-            "joint angle [rad]",
-            "Joint angles (Fig. 6)",
-            True,
-        ),
-    ):
-        fig, axes = plt.subplots(1, len(arms), figsize=(5 * len(arms), 3.8), squeeze=False)
-        for k, idx in enumerate(arms):
-            ax = axes[0, k]
-            for j in idx:
-                ax.plot(t, a[key][:, j], label=joint_names[j])
-            if limits:
-                ax.axhline(robot.upper[idx[0]], ls=":", color="k")
-                ax.axhline(robot.lower[idx[0]], ls=":", color="k")
-            ax.set_xlabel("time [s]")
-            ax.set_ylabel(ylabel)
-            ax.set_title(f"arm {k + 1}")
-            ax.legend(fontsize=6, ncol=2)
-        fig.suptitle(title)
-        fig.tight_layout()
-        written.append(_save(fig, out / fname))
-
-    # Fig. 5c: feature velocities of camera 1 (and the others)
+    fig, axes = plt.subplots(
+        1, len(arms), figsize=(5 * len(arms), 4.4), squeeze=False, layout="constrained"
+    )
+    for k, idx in enumerate(arms):
+        ax = axes[0, k]
+        for n, j in enumerate(idx):
+            _styled(
+                ax,
+                t,
+                a["joint_velocities"][:, j],
+                n,
+                label=joint_names[j],
+                color=COLORS[n % len(COLORS)],
+            )
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("joint velocity [rad/s]")
+        ax.set_title(f"arm {k + 1}")
+        _legend_below(ax, ncol=4)
+    fig.suptitle(plan_title(plan, "Joint velocities (Fig. 5a)"))
+    written.append(save(fig, out / "fig5a_joint_velocities.png"))
+    written.append(_fig6(plan, robot, t, arms, joint_names, out))
     written.append(
         _per_camera(
+            plan,
             t,
             a["feature_velocities"] * S,
             names,
@@ -246,61 +326,16 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
         )
     )
 
-    # Fig. 7b: singularity index
-    fig, ax = plt.subplots(figsize=(6, 3.8))
+    fig, ax = plt.subplots(figsize=(6, 4.4), layout="constrained")
     mu = a["mu"] if "mu" in a else np.array([system.evaluate(qi).mu for qi in Q])
-    ax.plot(t, mu, label="mu")
+    ax.plot(t, mu, label="mu along the plan")
     mu_min = plan.meta.get("planner", {}).get("mu_min", 0.0)
     if mu_min:
         ax.axhline(mu_min, ls="--", color="r", label=f"mu_min = {mu_min:.3g}")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("singularity index mu [(kg m^2)^3]")
-    ax.set_title("Singularity index along the path (Fig. 7b)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    written.append(_save(fig, out / "fig7b_mu.png"))
+    ax.set_title(plan_title(plan, "Singularity index along the path (Fig. 7b)"))
+    _legend_below(ax, ncol=2)
+    written.append(save(fig, out / "fig7b_mu.png"))
+    written += _fig_tree(plan, mounts, slices, out)
     return written
-
-
-def draw_model(robot, mounts, q: np.ndarray, path: str | Path, depth: float = 2.0) -> Path:
-    """The robot at ``q`` with each camera's frustum out to ``depth`` [m] and its target
-    (the picture of ``docs/model.md``; ``reactionless robot --figure PATH``)."""
-    fig = plt.figure(figsize=(7.5, 6))
-    ax = fig.add_subplot(projection="3d")
-    pts = [draw_robot(ax, robot, q, COLORS[0], 1.0, "robot at home")]
-    for k, m in enumerate(mounts):
-        M = robot.frame_placement(q, m.frame)
-        cam = m.camera
-        px = np.array(
-            [
-                [-0.5, -0.5],
-                [cam.width - 0.5, -0.5],
-                [cam.width - 0.5, cam.height - 0.5],
-                [-0.5, cam.height - 0.5],
-            ]
-        )
-        xy = cam.to_normalized(px)
-        far = np.hstack([xy * depth, np.full((4, 1), depth)]) @ M.rotation.T + M.translation
-        o = M.translation
-        for c in far:
-            ax.plot(*np.vstack([o, c]).T, color=COLORS[1], lw=0.8)
-        ax.plot(
-            *np.vstack([far, far[:1]]).T,
-            color=COLORS[1],
-            lw=0.8,
-            label="camera frusta" if k == 0 else None,
-        )
-        for j, col in enumerate(("r", "g", "b")):  # camera axes x (image right), y (down), z
-            ax.plot(*np.vstack([o, o + 0.6 * M.rotation[:, j]]).T, color=col, lw=2)
-        tc = np.vstack([m.target.corners, m.target.corners[:1]])
-        ax.plot(*tc.T, color="red", lw=1.5, label="targets" if k == 0 else None)
-        ax.text(*(o + [0, 0, 0.4]), m.name, fontsize=8)
-        pts += [far, m.target.corners]
-    _set_equal(ax, np.vstack(pts))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.view_init(elev=35, azim=-60)
-    ax.set_title("Dual-arm robot at home; camera axes x red, y green, z blue")
-    ax.legend(loc="upper left", fontsize=8)
-    return _save(fig, Path(path))
