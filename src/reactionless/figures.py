@@ -107,7 +107,7 @@ def _fig3(plan, robot, mounts, system, Q, out: Path) -> Path:
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.view_init(elev=28, azim=-70)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.02), ncol=3, fontsize=8, frameon=False)
+    fig.legend(loc="outside lower center", ncol=6, fontsize=8, frameon=False)
     for k, path in enumerate(paths):
         zx = fig.add_subplot(gs[k, 1], projection="3d")
         zx.plot(*path.T, color=COLORS[2], lw=2.5)

@@ -125,7 +125,7 @@ def draw_frustum(ax, camera, M: pin.SE3, depth: float, color: str, label=None, a
 def draw_model(robot, mounts, q: np.ndarray, path: str | Path, depth: float = 2.0) -> Path:
     """The robot at ``q`` with each camera's frustum out to ``depth`` [m] and its target
     (the picture of ``docs/model.md``; ``reactionless robot --figure PATH``)."""
-    fig = plt.figure(figsize=(7.5, 6))
+    fig = plt.figure(figsize=(7.5, 6.4), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     pts = [draw_robot(ax, robot, q, COLORS[0], 1.0, "robot at home")]
     for k, m in enumerate(mounts):
@@ -144,5 +144,5 @@ def draw_model(robot, mounts, q: np.ndarray, path: str | Path, depth: float = 2.
     ax.set_zlabel("z [m]")
     ax.view_init(elev=35, azim=-60)
     ax.set_title("Dual-arm robot at home; camera axes x red, y green, z blue")
-    fig.legend(loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     return save(fig, Path(path))
