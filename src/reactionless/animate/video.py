@@ -23,6 +23,8 @@ import pinocchio as pin  # noqa: E402
 
 from reactionless.animate.scene import Motion, scene_data  # noqa: E402
 from reactionless.errors import ReactionlessError  # noqa: E402
+from reactionless.figures_3d import frustum_corners  # noqa: E402
+from reactionless.vision import PinholeCamera  # noqa: E402
 
 __all__ = ["RENDERERS", "write_video"]
 
@@ -78,11 +80,8 @@ def _draw(fig, D: dict[str, Any], i: int, segs: list[tuple[int, np.ndarray, floa
             ax.plot(*P[: j + 1].T, color="C2" if key == "planned" else "C1", lw=1.5)
         for cam in D["cameras"]:
             R, p = _pose(row, D["links"].index(cam["frame"]))
-            d = cam["frustum_depth"]
-            uv = [(-0.5, -0.5), (cam["width"] - 0.5, -0.5)]
-            uv += [(cam["width"] - 0.5, cam["height"] - 0.5), (-0.5, cam["height"] - 0.5)]
-            far = np.array([[(u - cam["cx"]) / cam["fx"] * d, (v - cam["cy"]) / cam["fy"] * d, d]
-                            for u, v in uv]) @ R.T + p
+            pinhole = PinholeCamera(*(cam[k] for k in ("fx", "fy", "cx", "cy", "width", "height")))
+            far = frustum_corners(pinhole, R, p, cam["frustum_depth"])
             for c in far:
                 ax.plot(*np.array([p, c]).T, color="C4", lw=0.6)
             ax.plot(*np.vstack([far, far[:1]]).T, color="C4", lw=0.6)
