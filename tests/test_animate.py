@@ -50,7 +50,8 @@ def exec_path(plan_path) -> Path:
     re-simulated, then an offset on joint 1 so that it differs visibly from the plan)."""
     plan = read_plan(plan_path)
     robot = plan.robot()
-    ex = simulate_execution(robot, plan.configurations()[0], plan["joint_velocities"], plan.meta["dt"])
+    q0, rates = plan.configurations()[0], plan["joint_velocities"]
+    ex = simulate_execution(robot, q0, rates, plan.meta["dt"])
     q = ex.q.copy()
     q[:, 7] += np.linspace(0.0, 0.3, len(q))
     with np.load(plan_path, allow_pickle=False) as z:
@@ -222,9 +223,7 @@ TRIS = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
 
 
 def write_binary_stl(path: Path) -> None:
-    body = b"".join(
-        struct.pack("<12fH", 0, 0, 0, *TETRA[t].ravel(), 0) for t in TRIS
-    )
+    body = b"".join(struct.pack("<12fH", 0, 0, 0, *TETRA[t].ravel(), 0) for t in TRIS)
     path.write_bytes(b"\0" * 80 + struct.pack("<I", len(TRIS)) + body)
 
 
@@ -232,12 +231,16 @@ def test_stl_and_obj_meshes_are_read(tmp_path):
     write_binary_stl(tmp_path / "t.stl")
     v, f = read_mesh(tmp_path / "t.stl", (2, 2, 2))
     assert np.allclose(v[f], 2 * TETRA[TRIS])
-    ascii_stl = "solid t\n" + "".join(
-        "facet normal 0 0 0\nouter loop\n"
-        + "".join(f"vertex {x} {y} {z}\n" for x, y, z in TETRA[t])
-        + "endloop\nendfacet\n"
-        for t in TRIS
-    ) + "endsolid t\n"
+    ascii_stl = (
+        "solid t\n"
+        + "".join(
+            "facet normal 0 0 0\nouter loop\n"
+            + "".join(f"vertex {x} {y} {z}\n" for x, y, z in TETRA[t])
+            + "endloop\nendfacet\n"
+            for t in TRIS
+        )
+        + "endsolid t\n"
+    )
     (tmp_path / "a.stl").write_text(ascii_stl)
     v, f = read_mesh(tmp_path / "a.stl")
     assert np.allclose(v[f], TETRA[TRIS])
@@ -254,15 +257,17 @@ def test_urdf_mesh_visual_is_found_through_package_uri(tmp_path):
     (tmp_path / "meshes").mkdir()
     write_binary_stl(tmp_path / "meshes" / "link.stl")
     urdf = (
-        '<robot name="r"><link name="base"><visual><origin xyz="0 0 1" rpy="0 0 1.5707963267948966"/>'
+        '<robot name="r"><link name="base"><visual>'
+        '<origin xyz="0 0 1" rpy="0 0 1.5707963267948966"/>'
         '<geometry><mesh filename="package://my_robot/meshes/link.stl" scale="0.5 0.5 0.5"/>'
         '</geometry><material name="m"><color rgba="1 0 0 1"/></material></visual></link></robot>'
     )
     (v,) = urdf_visuals(urdf, [tmp_path])
     assert v["type"] == "mesh" and v["color"] == [1.0, 0.0, 0.0, 1.0] and v["xyz"] == [0, 0, 1]
     assert np.allclose(v["quat"], [0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)])
-    assert np.allclose(np.reshape(v["vertices"], (-1, 3))[np.reshape(v["faces"], (-1, 3))],
-                       0.5 * TETRA[TRIS])
+    assert np.allclose(
+        np.reshape(v["vertices"], (-1, 3))[np.reshape(v["faces"], (-1, 3))], 0.5 * TETRA[TRIS]
+    )
     with pytest.raises(MeshError, match="not found"):
         urdf_visuals(urdf, [tmp_path / "elsewhere"])
 
@@ -291,3 +296,35 @@ def test_ci_does_not_skip_the_browser_test(monkeypatch):
     monkeypatch.setenv("CI", "false")
     with pytest.raises(pytest.skip.Exception, match="no Chromium"):
         _chromium_or_skip("/nonexistent/chromium")
+
+
+# -- CLI ------------------------------------------------------------------------------------------
+def test_cli_animate_says_which_files_it_wrote(plan_path, tmp_path):
+    from conftest import run_cli
+
+    out = tmp_path / "page.html"
+    r = run_cli(
+        "animate",
+        str(plan_path),
+        "--out",
+        str(out),
+        "--video",
+        str(tmp_path / "v.gif"),
+        "--max-frames",
+        "2",
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    assert f"wrote {out}" in r.stdout and "renderer: matplotlib" in r.stdout
+    assert out.exists() and (tmp_path / "v.gif").exists()
+    bad = run_cli("animate", str(plan_path), "--video", str(tmp_path / "v.avi"))
+    assert bad.returncode == 2 and "choose a .mp4 or .gif" in bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_cli_robot_figure_says_which_file_it_wrote(tmp_path):
+    from conftest import run_cli
+
+    png = tmp_path / "model.png"
+    r = run_cli("robot", "--figure", str(png))
+    assert r.returncode == 0 and f"wrote {png}" in r.stdout and png.exists()

@@ -197,7 +197,9 @@ def _fig_tree(plan, mounts, slices, out: Path) -> list[Path]:
         from matplotlib.collections import LineCollection
 
         ax.add_collection(
-            LineCollection(segs, colors="0.55", linewidths=0.5, label=f"tree ({len(parent)} nodes)")
+            LineCollection(
+                list(segs), colors="0.55", linewidths=0.5, label=f"tree ({len(parent)} nodes)"
+            )
         )
         ax.plot(*a["features"][:, c : c + 2].T, color=COLORS[0], lw=2, label="returned path")
         ax.plot(*xy[0], "o", color=COLORS[0], ms=7, label="start")

@@ -121,9 +121,10 @@ def urdf_visuals(urdf_text: str, mesh_dirs=()) -> list[dict[str, Any]]:
             if shape.tag == "box":
                 v["size"] = _floats(shape.get("size"), 3, 0.0)
             elif shape.tag == "cylinder":
-                v["radius"], v["length"] = float(shape.get("radius")), float(shape.get("length"))
+                v["radius"] = float(shape.get("radius", "0"))
+                v["length"] = float(shape.get("length", "0"))
             elif shape.tag == "sphere":
-                v["radius"] = float(shape.get("radius"))
+                v["radius"] = float(shape.get("radius", "0"))
             elif shape.tag == "mesh":
                 path = _resolve(shape.get("filename", ""), dirs)
                 verts, faces = read_mesh(path, _floats(shape.get("scale"), 3, 1.0))

@@ -61,71 +61,107 @@ def _frames(n: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
 
 
-def _draw(fig, D: dict[str, Any], i: int, segs: list[tuple[int, np.ndarray, float]], lims) -> None:
-    fig.clf()
-    ncam = len(D["cameras"])
-    ax = fig.add_axes((0.0, 0.0, 0.6, 0.92), projection="3d")
-    motions = [("planned", D["planned"], "C0")]
-    if D["executed"]:
-        motions.append(("executed", D["executed"], "C1"))
-    for key, M, col in motions:
-        j = min(i, len(M["poses"]) - 1)
-        row = M["poses"][j]
-        for link, seg, width in segs:
-            R, p = _pose(row, link)
-            for a, b in seg @ R.T + p:
-                ax.plot(*np.array([a, b]).T, color=col, lw=width, alpha=1.0 if key == "planned" else 0.5)
-        for path in M["ee_paths"]:
-            P = np.asarray(path)
-            ax.plot(*P[: j + 1].T, color="C2" if key == "planned" else "C1", lw=1.5)
+class _Frames:
+    """The figure of the video: artists made once, their data updated per frame (fast)."""
+
+    def __init__(self, D: dict[str, Any], segs: list[tuple[int, np.ndarray, float]], lims):
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+        self.D, self.segs = D, segs
+        self.fig = fig = plt.figure(figsize=(12.8, 6.4), dpi=100)  # 1280 x 640 px, even for H.264
+        ncam = len(D["cameras"])
+        ax: Any = fig.add_axes((0.0, 0.0, 0.6, 0.92), projection="3d")
+        self.motions = [("planned", D["planned"], "C0")]
+        if D["executed"]:
+            self.motions.append(("executed", D["executed"], "C1"))
+        self.art: dict[str, Any] = {}
+        for key, _M, col in self.motions:
+            alpha = 1.0 if key == "planned" else 0.5
+            widths = [w for _, seg, w in segs for _ in seg]
+            self.art[key + ":robot"] = ax.add_collection3d(
+                Line3DCollection([], colors=col, linewidths=widths, alpha=alpha), autolim=False
+            )
+            self.art[key + ":frusta"] = ax.add_collection3d(
+                Line3DCollection([], colors="C4", linewidths=0.6, alpha=alpha), autolim=False
+            )
+            self.art[key + ":paths"] = [
+                ax.plot([], [], [], color="C2" if key == "planned" else "C1", lw=1.5)[0]
+                for _ in D["cameras"]
+            ]
+        self.art["base"] = [ax.plot([], [], [], color=c, lw=2)[0] for c in "rgb"]
         for cam in D["cameras"]:
-            R, p = _pose(row, D["links"].index(cam["frame"]))
-            pinhole = PinholeCamera(*(cam[k] for k in ("fx", "fy", "cx", "cy", "width", "height")))
-            far = frustum_corners(pinhole, R, p, cam["frustum_depth"])
-            for c in far:
-                ax.plot(*np.array([p, c]).T, color="C4", lw=0.6)
-            ax.plot(*np.vstack([far, far[:1]]).T, color="C4", lw=0.6)
-    R, p = _pose(D["planned"]["poses"][i], D["links"].index(D["base_link"]))
-    for k, col in enumerate("rgb"):
-        ax.plot(*np.array([p, p + 0.6 * R[:, k]]).T, color=col, lw=2)
-    for cam in D["cameras"]:
-        t = np.asarray(cam["target"])
-        ax.plot(*np.vstack([t, t[:1]]).T, color="C3", lw=1.5)
-    c, r = lims
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
-    ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=30, azim=-120)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    P = D["planned"]
-    status = "" if D["status"] == "success" else f" [{D['status'].upper()}]"
-    drift = f"base attitude drift {P['drift_deg'][i]:.2e} deg"
-    if D["executed"]:
-        drift += f" (executed {D['executed']['drift_deg'][min(i, len(D['executed']['drift_deg']) - 1)]:.2e})"
-    fig.suptitle(f"{D['title']}{status}   t = {P['time'][i]:.2f} s   {drift}", fontsize=10)
-    for k, cam in enumerate(D["cameras"]):
-        h = 0.86 / ncam
-        ia = fig.add_axes((0.64, 0.05 + (ncam - 1 - k) * (h + 0.02), 0.34, h))
-        W, H = cam["width"], cam["height"]
-        ia.add_patch(plt.Rectangle((-0.5, -0.5), W, H, fill=False, color="k", lw=1))
-        if cam["desired_px"]:
-            d = np.asarray(cam["desired_px"])
-            ia.plot(*np.vstack([d, d[:1]]).T, "--", color="C3", lw=1.5)
-        ia.plot(*cam["desired_centroid"], "x", color="C3", ms=8, mew=2)
-        for key, M, col in motions:
-            j = min(i, len(M["images"][k]["corners_px"]) - 1)
-            img = M["images"][k]
-            uv = np.asarray(img["corners_px"][j])
-            ia.plot(*np.vstack([uv, uv[:1]]).T, color=col, lw=2)
-            ia.plot(*np.asarray(img["centroid_px"][: j + 1]).T, color=col, lw=1)
-        ia.set_xlim(-0.5, W - 0.5)
-        ia.set_ylim(H - 0.5, -0.5)
-        ia.set_aspect("equal")
-        ia.set_title(f"camera {cam['name']}", fontsize=9)
-        ia.tick_params(labelsize=7)
+            t = np.asarray(cam["target"])
+            ax.plot(*np.vstack([t, t[:1]]).T, color="C3", lw=1.5)
+        c, r = lims
+        ax.set_xlim(c[0] - r, c[0] + r)
+        ax.set_ylim(c[1] - r, c[1] + r)
+        ax.set_zlim(c[2] - r, c[2] + r)
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=30, azim=-120)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+        self.title = fig.suptitle("", fontsize=10)
+        self.cams = [
+            PinholeCamera(*(cam[k] for k in ("fx", "fy", "cx", "cy", "width", "height")))
+            for cam in D["cameras"]
+        ]
+        h = 0.84 / ncam - 0.06
+        for k, cam in enumerate(D["cameras"]):
+            ia = fig.add_axes((0.64, 0.05 + (ncam - 1 - k) * (h + 0.08), 0.34, h))
+            W, H = cam["width"], cam["height"]
+            ia.add_patch(plt.Rectangle((-0.5, -0.5), W, H, fill=False, color="k", lw=1))
+            if cam["desired_px"]:
+                d = np.asarray(cam["desired_px"])
+                ia.plot(*np.vstack([d, d[:1]]).T, "--", color="C3", lw=1.5)
+            ia.plot(*cam["desired_centroid"], "x", color="C3", ms=8, mew=2)
+            for key, _M, col in self.motions:
+                self.art[f"{key}:outline{k}"] = ia.plot([], [], color=col, lw=2)[0]
+                self.art[f"{key}:trail{k}"] = ia.plot([], [], color=col, lw=1)[0]
+            ia.set_xlim(-0.5, W - 0.5)
+            ia.set_ylim(H - 0.5, -0.5)
+            ia.set_aspect("equal")
+            ia.set_title(f"camera {cam['name']}", fontsize=9)
+            ia.tick_params(labelsize=7)
+
+    def draw(self, i: int) -> np.ndarray:
+        D = self.D
+        for key, M, _col in self.motions:
+            j = min(i, len(M["poses"]) - 1)
+            row = M["poses"][j]
+            lines = []
+            for link, seg, _w in self.segs:
+                R, p = _pose(row, link)
+                lines.extend(seg @ R.T + p)
+            self.art[key + ":robot"].set_segments(lines)
+            fr = []
+            for cam, pinhole in zip(D["cameras"], self.cams, strict=True):
+                R, p = _pose(row, D["links"].index(cam["frame"]))
+                far = frustum_corners(pinhole, R, p, cam["frustum_depth"])
+                fr += [np.array([p, c]) for c in far]
+                fr += [np.array([far[n], far[(n + 1) % 4]]) for n in range(4)]
+            self.art[key + ":frusta"].set_segments(fr)
+            for line, path in zip(self.art[key + ":paths"], M["ee_paths"], strict=True):
+                P = np.asarray(path[: j + 1])
+                line.set_data_3d(P[:, 0], P[:, 1], P[:, 2])
+            for k, img in enumerate(M["images"]):
+                uv = np.asarray(img["corners_px"][j])
+                self.art[f"{key}:outline{k}"].set_data(*np.vstack([uv, uv[:1]]).T)
+                self.art[f"{key}:trail{k}"].set_data(*np.asarray(img["centroid_px"][: j + 1]).T)
+        R, p = _pose(D["planned"]["poses"][i], D["links"].index(D["base_link"]))
+        for k, line in enumerate(self.art["base"]):
+            e = p + 0.6 * R[:, k]
+            line.set_data_3d([p[0], e[0]], [p[1], e[1]], [p[2], e[2]])
+        P = D["planned"]
+        status = "" if D["status"] == "success" else f" [{D['status'].upper()} plan, partial]"
+        drift = f"base attitude drift {P['drift_deg'][i]:.2e} deg"
+        if D["executed"]:
+            ex = D["executed"]["drift_deg"]
+            drift += f" (executed {ex[min(i, len(ex) - 1)]:.2e})"
+        self.title.set_text(f"{D['title']}{status}   t = {P['time'][i]:.2f} s   {drift}")
+        self.fig.canvas.draw()
+        canvas: Any = self.fig.canvas
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 def _limits(D: dict[str, Any]) -> tuple[np.ndarray, float]:
@@ -143,7 +179,7 @@ def write_video(
     out: str | Path,
     renderer: str = "matplotlib",
     fps: int = 15,
-    max_frames: int = 150,
+    max_frames: int = 100,
     mesh_dirs=(),
 ) -> tuple[Path, str]:
     """Render the animation to ``out`` (``.mp4`` or ``.gif``, written atomically); returns the
@@ -159,14 +195,9 @@ def write_video(
     for v in D["visuals"]:
         width = 1.0 if v["type"] in ("box", "mesh") else 3.0
         segs.append((D["links"].index(v["link"]), _visual_segments(v), width))
-    lims = _limits(D)
-    fig = plt.figure(figsize=(12.8, 6.4), dpi=100)  # 1280 x 640 px, even for H.264
-    images = []
-    for i in _frames(len(D["planned"]["time"]), max_frames):
-        _draw(fig, D, int(i), segs, lims)
-        fig.canvas.draw()
-        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
-    plt.close(fig)
+    frames = _Frames(D, segs, _limits(D))
+    images = [frames.draw(int(i)) for i in _frames(len(D["planned"]["time"]), max_frames)]
+    plt.close(frames.fig)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=ext)
     os.close(fd)
@@ -185,9 +216,15 @@ def write_video(
         else:
             from PIL import Image
 
-            frames = [Image.fromarray(im).quantize(colors=64) for im in images]
-            frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
-                           duration=int(1000 / fps), loop=0)
+            gif = [Image.fromarray(im).quantize(colors=64) for im in images]
+            gif[0].save(
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=gif[1:],
+                duration=int(1000 / fps),
+                loop=0,
+            )
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

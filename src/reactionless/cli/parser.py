@@ -18,6 +18,7 @@ COMMANDS = (
     "reproduce",
     "verify",
     "figures",
+    "animate",
     "campaign",
 )
 

@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     if args.figure:
         from reactionless.figures import draw_model
 
-        draw_model(robot, sc.mounts, q, args.figure)
+        info["figure"] = str(draw_model(robot, sc.mounts, q, args.figure))
     if args.json:
         print(json.dumps(info, indent=2))
         return EXIT_OK
@@ -97,5 +97,7 @@ def run(args: argparse.Namespace) -> int:
         lines.append(
             f"  {nf:>2} features   mu = {d['mu']:.4g} (kg m^2)^3, cond(J1) = {d['cond_J1']:.3g}"
         )
+    if args.figure:
+        lines.append(f"figure           wrote {info['figure']}")
     print("\n".join(lines))
     return EXIT_OK
