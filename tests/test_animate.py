@@ -13,6 +13,7 @@ import pinocchio as pin
 import pytest
 
 from reactionless.animate import load_motion, read_mesh, scene_data, write_html, write_video
+from reactionless.animate.browser import CHROMIUM, launch, open_animation
 from reactionless.animate.meshes import MeshError
 from reactionless.animate.scene import EXECUTED_KEYS, urdf_visuals
 from reactionless.errors import ReactionlessError
@@ -21,17 +22,6 @@ from reactionless.planfile import read_plan, write_plan
 from reactionless.planner import ImageSpaceRRT
 from reactionless.scenario import load_scenario
 
-CHROMIUM = os.environ.get("REACTIONLESS_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--headless=new",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 TOL = 1e-6  # [m] and rotation-matrix entries: the page's matrixWorld vs Pinocchio
 
 
@@ -80,23 +70,20 @@ def _chromium_or_skip(path: str = CHROMIUM) -> None:
 @pytest.fixture(scope="module")
 def browser():
     _chromium_or_skip()
-    sync_api = pytest.importorskip("playwright.sync_api")
+    try:
+        from playwright import sync_api
+    except ImportError:
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI must run the browser test: pip install playwright (the test extra)")
+        pytest.skip("playwright is not installed (pip install '.[test]')")
     with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        b = launch(p)
         yield b
         b.close()
 
 
 def open_page(browser, html: Path):
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
-    errors: list[str] = []
-    requests: list[str] = []
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.on("request", lambda r: requests.append(r.url))
-    page.goto(html.resolve().as_uri())
-    page.wait_for_function("window.animation && window.animation.ready", timeout=120_000)
-    return page, errors, requests
+    return open_animation(browser, html)
 
 
 def page_matrix(page, name: str) -> np.ndarray:

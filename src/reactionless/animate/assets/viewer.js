@@ -129,7 +129,7 @@ for (const cam of D.cameras) {
 const box = new THREE.Box3().setFromObject(scene);
 const center = box.getCenter(new THREE.Vector3());
 const radius = box.getSize(new THREE.Vector3()).length() / 2;
-camera.position.copy(center).add(new THREE.Vector3(-0.9, -1.6, 1.1).normalize().multiplyScalar(radius * 2.2));
+camera.position.copy(center).add(new THREE.Vector3(-0.9, -1.6, 1.1).normalize().multiplyScalar(radius * 2.0));
 camera.lookAt(center);
 const controls = new THREE.OrbitControls(camera, renderer.domElement);
 controls.target.copy(center);
