@@ -78,6 +78,8 @@ def test_plan_json_verify_and_figures(tmp_path):
             "fig5c_feature_velocities.png",
             "fig6_joint_angles.png",
             "fig7b_mu.png",
+            "tree_camera1.png",
+            "tree_camera2.png",
         ]
     )
     v = run("verify", "p.npz", "--json", cwd=tmp_path)

@@ -146,14 +146,14 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
             out, result, sc.robot, sc.mounts, opts, jsonable(sc.data), extra_arrays=extra
         )
     summary = plan_summary(result, sc.robot.arm_joints, len(sc.mounts), plan_file=str(path))
-    if args.figures:
-        draw_figures(read_plan(path), args.figures)
+    figures = draw_figures(read_plan(path), args.figures) if args.figures else []
     if args.json:
         print(json.dumps(summary))
     elif not args.quiet:
         print_summary(summary, result, sc, args.seed, system.m)
-        if args.figures:
-            print(f"figures                     {args.figures}/")
+        if figures:
+            names = ", ".join(p.name for p in figures)
+            print(f"figures                     wrote {len(figures)} in {args.figures}/: {names}")
     elif result.outcome.status != "success":
         print(f"reactionless: {result.outcome.status}: {result.outcome.reason}", file=sys.stderr)
     return {"success": EXIT_OK, "failure": EXIT_FAILURE, "interrupted": EXIT_INTERRUPTED}[
