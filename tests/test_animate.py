@@ -15,7 +15,7 @@ import pytest
 from reactionless.animate import load_motion, read_mesh, scene_data, write_html, write_video
 from reactionless.animate.browser import CHROMIUM, launch, open_animation
 from reactionless.animate.meshes import MeshError
-from reactionless.animate.scene import EXECUTED_KEYS, urdf_visuals
+from reactionless.animate.scene import urdf_visuals
 from reactionless.errors import ReactionlessError
 from reactionless.execute import simulate_execution
 from reactionless.planfile import read_plan, write_plan
@@ -34,27 +34,44 @@ def plan_path(tmp_path_factory) -> Path:
     return path
 
 
+def write_execution_file(path: Path, plan_path: Path, q: np.ndarray, t: np.ndarray) -> Path:
+    """An execution file in the layout of ``reactionless execute`` (docs/execution.md): the
+    executed motion under the plan-file names, ``meta.format`` "reactionless-execution"."""
+    import json
+
+    plan = read_plan(plan_path)
+    meta = {
+        "format": "reactionless-execution",
+        "version": 1,
+        "plan_file": plan_path.name,
+        "joint_names": plan.meta["joint_names"],
+        "feature_names": plan.meta["feature_names"],
+    }
+    np.savez_compressed(
+        path,
+        time=t,
+        base_position=q[:, :3],
+        base_quaternion=q[:, 3:7],
+        joint_positions=q[:, 7:],
+        meta=np.array(json.dumps(meta)),
+    )
+    return path
+
+
 @pytest.fixture(scope="module")
 def exec_path(plan_path) -> Path:
-    """A synthetic execution file: the plan's keys plus an executed motion (the plan's joint rates
-    re-simulated, then an offset on joint 1 so that it differs visibly from the plan)."""
+    """A synthetic execution file: the plan's joint rates re-simulated with 4 samples per plan
+    interval (another rate than the plan's), then an offset on joint 1 growing to 0.3 rad so
+    that it differs visibly from the plan."""
     plan = read_plan(plan_path)
     robot = plan.robot()
-    q0, rates = plan.configurations()[0], plan["joint_velocities"]
-    ex = simulate_execution(robot, q0, rates, plan.meta["dt"])
+    dt = plan.meta["dt"]
+    rates = np.repeat(plan["joint_velocities"], 4, axis=0)[3:]  # row i held over (t_i-1, t_i]
+    ex = simulate_execution(robot, plan.configurations()[0], rates, dt / 4)
     q = ex.q.copy()
     q[:, 7] += np.linspace(0.0, 0.3, len(q))
-    with np.load(plan_path, allow_pickle=False) as z:
-        arrays = {k: z[k] for k in z.files}
-    arrays.update(
-        executed_base_position=q[:, :3],
-        executed_base_quaternion=q[:, 3:7],
-        executed_joint_positions=q[:, 7:],
-        executed_time=plan["time"],
-    )
-    path = plan_path.with_name("exec.npz")
-    np.savez_compressed(path, **arrays)
-    return path
+    t = np.arange(len(q)) * dt / 4
+    return write_execution_file(plan_path.with_name("exec.npz"), plan_path, q, t)
 
 
 def _chromium_or_skip(path: str = CHROMIUM) -> None:
@@ -184,11 +201,31 @@ def test_page_is_self_contained(plan_path, tmp_path):
 
 def test_execution_file_needs_every_executed_key(exec_path, tmp_path):
     with np.load(exec_path, allow_pickle=False) as z:
-        arrays = {k: z[k] for k in z.files if k != EXECUTED_KEYS[1]}
+        arrays = {k: z[k] for k in z.files if k != "base_quaternion"}
     bad = tmp_path / "bad.npz"
     np.savez(bad, **arrays)
-    with pytest.raises(ReactionlessError, match="lacks executed_base_quaternion"):
+    with pytest.raises(ReactionlessError, match="lacks base_quaternion"):
         load_motion(bad)
+
+
+def test_execution_file_finds_its_plan_or_asks_for_it(exec_path, plan_path, tmp_path):
+    moved = tmp_path / "elsewhere.npz"
+    moved.write_bytes(exec_path.read_bytes())
+    with pytest.raises(ReactionlessError, match="give it with --plan"):
+        load_motion(moved)
+    assert load_motion(moved, plan_path).executed_q is not None
+    with pytest.raises(ReactionlessError, match="not an execution file"):
+        load_motion(plan_path, plan_path)
+
+
+def test_executed_samples_nearest_the_plan_times(exec_path):
+    from reactionless.animate.scene import on_plan_times
+
+    motion = load_motion(exec_path)
+    idx = on_plan_times(motion)
+    t = motion.plan["time"]
+    assert np.allclose(motion.executed_time[idx], t)  # 4 executed samples per plan interval
+    assert np.array_equal(idx, 4 * np.arange(len(t)))
 
 
 def test_link_poses_follow_the_plan(plan_path):
@@ -315,3 +352,41 @@ def test_cli_robot_figure_says_which_file_it_wrote(tmp_path):
     png = tmp_path / "model.png"
     r = run_cli("robot", "--figure", str(png))
     assert r.returncode == 0 and f"wrote {png}" in r.stdout and png.exists()
+
+
+def test_page_draws_a_mesh_visual_where_pinocchio_puts_its_link(browser, plan_path, tmp_path):
+    """A URDF <mesh> (binary STL next to the plan) becomes a triangle mesh in the page, child of
+    its link, its vertices where the link's Pinocchio pose and the visual origin put them."""
+    import json
+
+    write_binary_stl(tmp_path / "tetra.stl")
+    with np.load(plan_path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    visual = (
+        '<visual><origin xyz="0.1 0.2 0.3" rpy="0 0 0"/><geometry>'
+        '<mesh filename="tetra.stl" scale="0.5 0.5 0.5"/></geometry></visual>'
+    )
+    link = '<link name="arm2_link3">'
+    assert link in meta["urdf"]
+    meta["urdf"] = meta["urdf"].replace(link, link + visual, 1)
+    arrays["meta"] = np.array(json.dumps(meta))
+    plan_file = tmp_path / "mesh_plan.npz"
+    np.savez_compressed(plan_file, **arrays)
+    html = write_html(load_motion(plan_file), tmp_path / "mesh.html")
+    page, errors, _ = open_page(browser, html)
+    n = page.evaluate("window.animation.nFrames")
+    page.locator("#slider").fill(str(n - 1))
+    pts = page.evaluate(
+        "() => { const o = window.scene.getObjectByName('visual:arm2_link3:mesh');"
+        " const p = o.geometry.attributes.position; const out = [];"
+        " for (let i = 0; i < p.count; i++) {"
+        "   const v = new window.animation.Vector3().fromBufferAttribute(p, i)"
+        ".applyMatrix4(o.matrixWorld); out.push(v.toArray()); } return out; }"
+    )
+    plan = read_plan(plan_file)
+    M = plan.robot().frame_placement(plan.configurations()[-1], "arm2_link3")
+    expected = (0.5 * TETRA[TRIS].reshape(-1, 3) + [0.1, 0.2, 0.3]) @ M.rotation.T + M.translation
+    assert np.abs(np.array(pts) - expected).max() < 1e-6
+    assert not errors, errors
+    page.close()

@@ -6,11 +6,19 @@
 
 from reactionless.animate.html import write_html
 from reactionless.animate.meshes import MeshError, read_mesh
-from reactionless.animate.scene import EXECUTED_KEYS, Motion, link_poses, load_motion, scene_data
+from reactionless.animate.scene import (
+    EXECUTED_KEYS,
+    EXECUTION_FORMAT,
+    Motion,
+    link_poses,
+    load_motion,
+    scene_data,
+)
 from reactionless.animate.video import write_video
 
 __all__ = [
     "EXECUTED_KEYS",
+    "EXECUTION_FORMAT",
     "MeshError",
     "Motion",
     "link_poses",

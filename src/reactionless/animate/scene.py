@@ -8,8 +8,10 @@ world frame [m], quaternion in three.js order (x, y, z, w), rounded to 1e-9.
 
 from __future__ import annotations
 
+import json
 import math
 import xml.etree.ElementTree as ET
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,11 +26,22 @@ from reactionless.planfile import PlanFile, read_plan
 from reactionless.servo import EyeInHandSystem
 from reactionless.vision import FeatureSpec
 
-__all__ = ["EXECUTED_KEYS", "Motion", "load_motion", "urdf_visuals", "link_poses", "scene_data"]
+__all__ = [
+    "EXECUTED_KEYS",
+    "EXECUTION_FORMAT",
+    "Motion",
+    "load_motion",
+    "on_plan_times",
+    "urdf_visuals",
+    "link_poses",
+    "scene_data",
+]
 
-#: keys of an execution file (``reactionless execute``) that hold the executed motion; the
-#: planned motion is the plan-file keys of the same file. ``executed_time`` is optional.
-EXECUTED_KEYS = ("executed_base_position", "executed_base_quaternion", "executed_joint_positions")
+#: ``meta.format`` of an execution file (``reactionless execute``, docs/execution.md): its
+#: ``time``, ``base_position``, ``base_quaternion``, ``joint_positions`` are the executed
+#: motion; ``meta.plan_file`` names the plan it flew.
+EXECUTION_FORMAT = "reactionless-execution"
+EXECUTED_KEYS = ("base_position", "base_quaternion", "joint_positions")
 DIGITS = 9
 
 
@@ -42,24 +55,65 @@ class Motion:
     executed_time: np.ndarray | None = None
 
 
-def load_motion(path: str | Path) -> Motion:
-    """Read a plan file or an execution file (a plan file plus :data:`EXECUTED_KEYS`)."""
-    plan = read_plan(path)
-    a = plan.arrays
-    present = [k for k in EXECUTED_KEYS if k in a]
-    if not present:
-        return Motion(plan)
-    if len(present) != len(EXECUTED_KEYS):
-        missing = sorted(set(EXECUTED_KEYS) - set(present))
+def _execution_meta(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]] | None:
+    """``(meta, arrays)`` when ``path`` is an execution file, else None (a plan file)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if "meta" not in z.files:
+                return None
+            meta = json.loads(str(z["meta"]))
+            if not isinstance(meta, dict) or meta.get("format") != EXECUTION_FORMAT:
+                return None
+            return meta, {k: z[k] for k in z.files if k in (*EXECUTED_KEYS, "time")}
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError):
+        return None  # not an execution file: read_plan gives the precise one-line error
+
+
+def load_motion(path: str | Path, plan: str | Path | None = None) -> Motion:
+    """Read a plan file, or an execution file and the plan it flew (``plan``, else its
+    ``meta.plan_file``, looked up as given and next to the execution file)."""
+    p = Path(path)
+    found = _execution_meta(p)
+    if found is None:
+        if plan is not None:
+            raise ReactionlessError(f"{path}: not an execution file, so --plan is not used")
+        return Motion(read_plan(p))
+    meta, a = found
+    missing = [k for k in (*EXECUTED_KEYS, "time") if k not in a]
+    if missing:
         raise ReactionlessError(f"{path}: execution file lacks {', '.join(missing)}")
-    q = np.hstack([a[k] for k in EXECUTED_KEYS]).astype(float)
-    t = a.get("executed_time")
-    t = np.asarray(t, float) if t is not None else a["time"][: len(q)]
-    if q.ndim != 2 or q.shape[1] != plan.configurations().shape[1] or len(t) != len(q):
+    if plan is None:
+        named = Path(str(meta.get("plan_file", "")))
+        candidates = [named, p.parent / named, p.parent / named.name]
+        plan = next((c for c in candidates if c.is_file()), None)
+        if plan is None:
+            raise ReactionlessError(
+                f"{path}: its plan file {str(named)!r} is not found; give it with --plan"
+            )
+    planfile = read_plan(plan)
+    if list(meta.get("joint_names", planfile.meta["joint_names"])) != planfile.meta["joint_names"]:
+        raise ReactionlessError(f"{path}: joint names differ from those of {plan}")
+    q = np.hstack([np.asarray(a[k], float) for k in EXECUTED_KEYS])
+    t = np.asarray(a["time"], float)
+    if q.ndim != 2 or q.shape[1] != planfile.configurations().shape[1] or t.shape != (len(q),):
         raise ReactionlessError(f"{path}: executed arrays do not match the plan's robot")
-    if not np.all(np.isfinite(q)):
-        raise ReactionlessError(f"{path}: executed motion has non-finite entries")
-    return Motion(plan, q, t)
+    if len(q) == 0 or not (np.all(np.isfinite(q)) and np.all(np.isfinite(t))):
+        raise ReactionlessError(f"{path}: executed motion is empty or has non-finite entries")
+    return Motion(planfile, q, t)
+
+
+def on_plan_times(motion: Motion) -> np.ndarray:
+    """Indices of the executed samples nearest to each plan sample time (the page steps through
+    the plan's samples; the execution may run at another rate)."""
+    assert motion.executed_q is not None
+    t = motion.plan.arrays["time"]
+    et = motion.executed_time
+    if et is None:  # sampled like the plan
+        et = t[: len(motion.executed_q)]
+    i = np.clip(np.searchsorted(et, t), 1, len(et) - 1) if len(et) > 1 else np.zeros(len(t), int)
+    if len(et) > 1:
+        i = np.where(np.abs(et[i - 1] - t) <= np.abs(et[i] - t), i - 1, i)
+    return i.astype(int)
 
 
 def _floats(text: str | None, n: int, default: float) -> list[float]:
@@ -217,8 +271,9 @@ def scene_data(motion: Motion, mesh_dirs=()) -> dict[str, Any]:
         )
     executed = None
     if motion.executed_q is not None:
-        et = motion.executed_time
-        executed = motion_block(np.asarray(et if et is not None else a["time"]), motion.executed_q)
+        idx = on_plan_times(motion)
+        executed = motion_block(a["time"], motion.executed_q[idx])
+        executed["source_time"] = np.round(np.asarray(motion.executed_time)[idx], 6).tolist()
     return {
         "title": f"{Path(plan.path).name}: {robot.name}",
         "status": status,

@@ -18,11 +18,12 @@ def register(sub) -> None:
         description="Write ONE self-contained HTML page (three.js inlined, works offline) "
         "showing the robot moving along the plan: play/pause, a time slider, the base frame "
         "with its attitude drift, camera frusta, target plates, end-effector paths and each "
-        "camera's image. An execution file (plan keys plus executed_base_position, "
-        "executed_base_quaternion, executed_joint_positions) shows the executed motion too. "
+        "camera's image. An execution file (reactionless execute) shows the executed motion "
+        "beside the planned one. "
         "--video also renders the frames to MP4 or GIF.",
     )
-    a.add_argument("plan", help="plan file or execution file (.npz)")
+    a.add_argument("file", metavar="PLAN", help="plan file or execution file (.npz)")
+    a.add_argument("--plan", help="the plan an execution file flew (default: its meta.plan_file)")
     a.add_argument("--out", help="HTML page to write (default: the plan's name with .html)")
     a.add_argument("--video", metavar="FILE", help="also render a video: FILE.mp4 or FILE.gif")
     a.add_argument(
@@ -46,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from reactionless.animate import load_motion, write_html, write_video
     from reactionless.errors import ReactionlessError
 
-    out = Path(args.out) if args.out else Path(args.plan).with_suffix(".html")
+    out = Path(args.out) if args.out else Path(args.file).with_suffix(".html")
     check_writable(out)
     if args.video:
         video = Path(args.video)
@@ -55,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             raise ReactionlessError(f"--video {args.video!r}: choose a .mp4 or .gif file")
     if args.fps < 1 or args.max_frames < 1:
         raise ReactionlessError("--fps and --max-frames must be at least 1")
-    motion = load_motion(args.plan)
+    motion = load_motion(args.file, args.plan)
     html = write_html(motion, out, args.mesh_dir)
     info: dict[str, Any] = {
         "html": str(html),

@@ -12,7 +12,7 @@ const L = D.links.length;
 
 document.getElementById("status").textContent =
   D.status === "success" ? "plan: success" : `plan: ${D.status.toUpperCase()} (${D.reason})`;
-document.getElementById("status").className = "status-" + D.status;
+document.getElementById("status").className = D.status === "success" ? "status-success" : "status-failure";
 if (D.status !== "success") document.title = `[${D.status}] ` + document.title;
 
 // -- 3-D view ------------------------------------------------------------------------------------
@@ -275,5 +275,5 @@ window.addEventListener("resize", () => {
 
 setFrame(0);
 window.scene = scene;
-window.animation = { setFrame, play, pause, Box3: THREE.Box3, get frame() { return frame; }, nFrames: N, ready: true };
+window.animation = { setFrame, play, pause, Box3: THREE.Box3, Vector3: THREE.Vector3, get frame() { return frame; }, nFrames: N, ready: true };
 document.body.dataset.ready = "true";
