@@ -24,7 +24,6 @@ from reactionless.errors import ReactionlessError
 from reactionless.execute import attitude_angle
 from reactionless.planfile import PlanFile, read_plan
 from reactionless.servo import EyeInHandSystem
-from reactionless.vision import FeatureSpec
 
 __all__ = [
     "EXECUTED_KEYS",
@@ -226,10 +225,8 @@ def scene_data(motion: Motion, mesh_dirs=()) -> dict[str, Any]:
     mounts = plan.mounts()
     a = plan.arrays
     Q = plan.configurations()
-    names = plan.meta["feature_names"]
-    per = len(names) // len(mounts)
-    corner = int(names[3].split(".")[-2][1:]) if per == 5 else None
-    system = EyeInHandSystem(robot, mounts, FeatureSpec(corner))
+    system = EyeInHandSystem(robot, mounts, plan.feature_specs())
+    slices = system.camera_slices()
     model = robot.model
     links = [f.name for f in model.frames if f.type == pin.BODY]
     dirs = list(mesh_dirs) + ([Path(plan.path).parent] if plan.path != "<memory>" else [])
@@ -266,7 +263,7 @@ def scene_data(motion: Motion, mesh_dirs=()) -> dict[str, Any]:
                 "target": np.asarray(m.target.corners).tolist(),
                 "desired_px": None if desired_px is None else np.asarray(desired_px[k]).tolist(),
                 "frustum_depth": float(np.mean(start[k].depths)),  # [m] to the target
-                "desired_centroid": [float(s_d[k * per]), float(s_d[k * per + 1])],
+                "desired_centroid": [float(x) for x in s_d[slices[k]][:2]],
             }
         )
     executed = None
