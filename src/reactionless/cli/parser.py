@@ -17,6 +17,7 @@ COMMANDS = (
     "plan",
     "reproduce",
     "verify",
+    "execute",
     "figures",
     "campaign",
 )

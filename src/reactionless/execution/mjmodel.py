@@ -23,6 +23,7 @@ diag(R, I, I)``, and the mass matrices satisfy ``M_pin = T^T M_mj T`` (tested).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +47,7 @@ _PHYS_TOL = 1e-9
 
 def import_mujoco():
     """The ``mujoco`` module, or a one-line :class:`ModelError` naming the ``[sim]`` extra."""
+    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering without a display
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - depends on the installation
@@ -80,7 +82,7 @@ def check_physical(robot: FreeFloatingRobot) -> None:
             f"the robot's inertias are not physical ({bad[0]}"
             + (f", and {len(bad) - 1} more" if len(bad) > 1 else "")
             + "); a dynamic execution needs a physical robot: plan on the built-in 'physical' "
-            "variant (e.g. --scenario symmetric-physical, or [robot] builtin = \"physical\")"
+            'variant (e.g. --scenario symmetric-physical, or [robot] builtin = "physical")'
         )
 
 
@@ -186,6 +188,9 @@ def build_mujoco(
         )
         if cameras is not None:
             _intrinsics(cam, cameras[k])
+    if cameras:
+        spec.visual.global_.offwidth = max(int(c["width"]) for c in cameras)
+        spec.visual.global_.offheight = max(int(c["height"]) for c in cameras)
     if plates:
         _add_plates(mujoco, spec, plates)
     m = spec.compile()
@@ -220,7 +225,7 @@ def _add_plates(mujoco, spec, plates: list[np.ndarray]) -> None:
     spec.visual.headlight.active = 0
     spec.visual.map.znear = 1e-3
     spec.visual.map.zfar = 1e4
-    spec.visual.quality.offsamples = 16
+    spec.visual.quality.offsamples = 4
     spec.add_material(
         name="plate", rgba=[1.0, 1.0, 1.0, 1.0], emission=1.0, specular=0.0, shininess=0.0
     )
