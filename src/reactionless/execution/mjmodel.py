@@ -155,6 +155,7 @@ def build_mujoco(
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     spec.compiler.autolimits = True
+    spec.compiler.degree = False  # joint ranges in radians (MJCF default: degrees)
     bodies = {}
     base = spec.worldbody.add_body(name=model.names[1])
     base.add_freejoint(name="root")

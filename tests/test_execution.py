@@ -1,0 +1,276 @@
+"""Flying a plan in MuJoCo (issue 11): the model, the dynamics, the controller, a short flight."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from reactionless.errors import ModelError
+from reactionless.robot import FreeFloatingRobot
+from reactionless.robot.model import builtin_urdf
+
+from conftest import random_configuration, run_cli
+
+IN_CI = os.environ.get("CI") == "true"
+try:
+    import mujoco  # noqa: F401
+
+    HAVE_MUJOCO = True
+except ImportError:  # pragma: no cover
+    HAVE_MUJOCO = False
+if not HAVE_MUJOCO and not IN_CI:
+    pytest.skip("mujoco is not installed (pip install '.[sim]')", allow_module_level=True)
+
+from reactionless.execution import (  # noqa: E402
+    ExecutionOptions,
+    FreeFloatingInverseDynamics,
+    HermiteReference,
+    build_mujoco,
+    check_physical,
+    execute_plan,
+    write_execution,
+)
+from reactionless.execution.mjmodel import from_mujoco_state, to_mujoco_state  # noqa: E402
+from reactionless.execution.reference import sample_rates  # noqa: E402
+from reactionless.planfile import PlanFile, read_plan, write_plan  # noqa: E402
+from reactionless.planner import ImageSpaceRRT  # noqa: E402
+from reactionless.scenario import load_scenario  # noqa: E402
+
+
+# -- physical inertias --------------------------------------------------------------------------
+def _with_link1_inertia(mass: str, moments: tuple[str, str, str]) -> FreeFloatingRobot:
+    text = builtin_urdf("physical")
+    old = '<mass value="3"/>\n      <inertia ixx="0.0663" ixy="0" ixz="0" iyy="0.0337" iyz="0" izz="0.0337"/>'
+    assert text.count(old) == 2
+    new = (
+        f'<mass value="{mass}"/>\n      <inertia ixx="{moments[0]}" ixy="0" ixz="0" '
+        f'iyy="{moments[1]}" iyz="0" izz="{moments[2]}"/>'
+    )
+    return FreeFloatingRobot(text.replace(old, new, 1), ("arm1_camera", "arm2_camera"))
+
+
+def test_physical_variant_passes_and_table1_is_refused_naming_physical():
+    check_physical(FreeFloatingRobot.builtin("physical"))
+    with pytest.raises(ModelError, match="not physical.*'physical' variant") as exc:
+        check_physical(FreeFloatingRobot.builtin("table1"))
+    assert "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    "mass, moments, what",
+    [
+        ("0", ("0.0663", "0.0337", "0.0337"), "mass 0"),
+        ("3", ("0.0663", "0.0337", "0"), "not positive definite"),
+        ("3", ("0.1", "0.03", "0.03"), "I1 \\+ I2 >= I3"),
+    ],
+)
+def test_each_physical_rule_is_checked(mass, moments, what):
+    with pytest.raises(ModelError, match=what):
+        check_physical(_with_link1_inertia(mass, moments))
+
+
+# -- the MuJoCo model -------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def mj(physical_robot):
+    return build_mujoco(physical_robot, 1e-3)
+
+
+def _mujoco_mass_matrix(mjr, q, v):
+    data = mujoco.MjData(mjr.model)
+    data.qpos[:], data.qvel[:] = to_mujoco_state(q, v)
+    mujoco.mj_forward(mjr.model, data)
+    M = np.zeros((mjr.model.nv, mjr.model.nv))
+    mujoco.mj_fullM(mjr.model, data, M)
+    return M
+
+
+def test_mass_matrix_matches_pinocchio_crba(physical_robot, mj):
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = random_configuration(physical_robot, rng)
+        M_mj = _mujoco_mass_matrix(mj, q, np.zeros(physical_robot.nv))
+        T = np.eye(physical_robot.nv)
+        T[:3, :3] = pin.Quaternion(q[3:7]).toRotationMatrix()
+        M_pin = physical_robot.evaluate(q).mass_matrix
+        np.testing.assert_allclose(T.T @ M_mj @ T, M_pin, atol=1e-9 * np.abs(M_pin).max())
+
+
+def test_state_maps_are_inverse(physical_robot):
+    rng = np.random.default_rng(4)
+    q = random_configuration(physical_robot, rng)
+    v = rng.normal(size=physical_robot.nv)
+    q2, v2 = from_mujoco_state(*to_mujoco_state(q, v))
+    np.testing.assert_allclose(q2, q, atol=1e-15)
+    np.testing.assert_allclose(v2, v, atol=1e-14)
+
+
+def _zero_momentum_state(robot, rng):
+    q = random_configuration(robot, rng)
+    td = rng.normal(scale=0.3, size=robot.n_joints)
+    return q, robot.evaluate(q).velocity(td)
+
+
+def test_mujoco_conserves_zero_momentum_under_joint_torques(physical_robot, mj):
+    rng = np.random.default_rng(5)
+    q, v = _zero_momentum_state(physical_robot, rng)
+    data = mujoco.MjData(mj.model)
+    data.qpos[:], data.qvel[:] = to_mujoco_state(q, v)
+    for k in range(300):
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[mj.dof_joint] = 20.0 * np.sin(0.01 * k + np.arange(14))
+        mujoco.mj_step(mj.model, data)
+    q1, v1 = from_mujoco_state(data.qpos, data.qvel)
+    moved = np.abs(q1[7:] - q[7:]).max()
+    assert moved > 1e-2  # the torques did move the arms
+    h = physical_robot.centroidal_momentum(q1, v1)
+    assert np.abs(h).max() < 1e-9
+
+
+# -- reference and inverse dynamics ----------------------------------------------------------
+def test_hermite_reference_interpolates_positions_and_rates_c1():
+    rng = np.random.default_rng(6)
+    N, n = 6, 3
+    t = np.arange(N) * 0.1
+    jv = rng.normal(size=(N, n))
+    jv[0] = 0.0
+    pos = np.cumsum(np.vstack([np.zeros(n), 0.1 * jv[1:]]), axis=0)
+    ref = HermiteReference.from_plan(t, pos, jv)
+    rates = sample_rates(jv)
+    assert np.array_equal(rates[0], np.zeros(n)) and np.array_equal(rates[-1], np.zeros(n))
+    np.testing.assert_array_equal(rates[2], jv[3])
+    for i in range(N - 1):
+        p, r, _ = ref(t[i] + 1e-12)
+        np.testing.assert_allclose(p, pos[i], atol=1e-9)
+        np.testing.assert_allclose(r, rates[i], atol=1e-9)
+        # C^1 across the sample: left and right rates agree
+        if i > 0:
+            _, r_left, _ = ref(t[i] - 1e-9)
+            np.testing.assert_allclose(r_left, r, atol=1e-6)
+    # rate and acceleration are the derivatives of position (finite differences)
+    for tt in (0.05, 0.23, 0.37):
+        e = 1e-6
+        p_plus, v_plus, _ = ref(tt + e)
+        p_minus, v_minus, _ = ref(tt - e)
+        _, v0, a0 = ref(tt)
+        np.testing.assert_allclose((p_plus - p_minus) / (2 * e), v0, atol=1e-6)
+        np.testing.assert_allclose((v_plus - v_minus) / (2 * e), a0, atol=1e-4)
+
+
+def _track(robot, mjr, h, traj, T, feedforward=True):
+    """Fly joint trajectory ``traj(t) -> (theta, theta_dot, theta_ddot)`` with feed-forward only
+    (no PD); return the largest joint error [rad]."""
+    ID = FreeFloatingInverseDynamics(robot)
+    data = mujoco.MjData(mjr.model)
+    th, thd, _ = traj(0.0)
+    q = robot.configuration(th)
+    v = robot.evaluate(q).velocity(thd)
+    data.qpos[:], data.qvel[:] = to_mujoco_state(q, v)
+    err = 0.0
+    for k in range(int(round(T / h))):
+        _, _, acc = traj(k * h)
+        tau = ID.torque(q, v, acc) if feedforward else np.zeros(robot.n_joints)
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[mjr.dof_joint] = tau
+        mujoco.mj_step(mjr.model, data)
+        q, v = from_mujoco_state(data.qpos, data.qvel)
+        err = max(err, float(np.abs(q[7:] - traj((k + 1) * h)[0]).max()))
+    return err
+
+
+def test_feedforward_inverse_dynamics_tracks_a_known_trajectory(physical_robot):
+    robot = physical_robot
+    th0 = robot.home()[7:]
+    w = 2.0 + 0.1 * np.arange(robot.n_joints)
+
+    def traj(t):
+        return th0 + 0.2 * np.sin(w * t), 0.2 * w * np.cos(w * t), -0.2 * w**2 * np.sin(w * t)
+
+    errs = []
+    for h in (2e-3, 1e-3):
+        errs.append(_track(robot, build_mujoco(robot, h), h, traj, 0.5))
+    without = _track(robot, build_mujoco(robot, 1e-3), 1e-3, traj, 0.5, feedforward=False)
+    assert errs[1] < 1e-3 and without > 20 * errs[1]
+    # torques held over each step: first order in the step
+    assert 1.6 < errs[0] / errs[1] < 2.5
+
+
+# -- a short flight ---------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def short_plan(tmp_path_factory):
+    """The first 0.8 s of a plan of ``symmetric-physical`` (file and in memory)."""
+    sc = load_scenario("symmetric-physical")
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    path = tmp_path_factory.mktemp("exec") / "plan.npz"
+    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    plan = read_plan(path)
+    n = 9
+    per_sample = {k for k, v in plan.arrays.items() if v.ndim >= 1 and len(v) == plan.n_samples}
+    arrays = {k: (v[:n] if k in per_sample else v) for k, v in plan.arrays.items()}
+    return path, PlanFile(str(path), arrays, plan.meta)
+
+
+def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
+    _, plan = short_plan
+    res = execute_plan(plan, ExecutionOptions(engine="mujoco", hold=0.1))
+    s = res.summary()
+    if IN_CI:
+        assert s["renderer"] == "mujoco", s["renderer_note"]
+    assert s["attitude_drift_max_rad"] < 1e-5
+    assert s["momentum_max"] < 1e-8
+    assert s["tracking_error_max_rad"] < 1e-4
+    # features measured from the images follow the plan's to a fraction of a pixel
+    dev = np.abs(res.measured_features - res.planned_features)[:, [0, 1, 3, 4]]
+    assert dev.max() < 0.2
+    out = write_execution(tmp_path / "exec.npz", res, plan)
+    with np.load(out, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        assert meta["format"] == "reactionless-execution" and meta["version"] == 1
+        assert z["joint_torques"].shape == (len(res.time), 14)
+        assert z["final_image_0"].dtype == np.uint8
+    assert meta["summary"]["engine"] == "mujoco"
+
+
+def test_kinematic_engine_tracks_perfectly_and_conserves_momentum(short_plan):
+    _, plan = short_plan
+    res = execute_plan(plan, ExecutionOptions(engine="kinematic", hold=0.0, renderer="opencv"))
+    s = res.summary()
+    assert s["renderer"] == "opencv"
+    assert s["tracking_error_max_rad"] == 0.0
+    assert s["momentum_max"] < 1e-9
+    # the base turns only between nodes: small but not zero
+    assert 0.0 < s["attitude_drift_max_rad"] < 1e-5
+
+
+def test_closed_loop_corrects_a_joint_offset(short_plan):
+    _, plan = short_plan
+    arrays = dict(plan.arrays)
+    jp = arrays["joint_positions"].copy()
+    jp[:, 1] += 2e-3  # the reference is off by 2 mrad: the cameras see it
+    arrays["joint_positions"] = jp
+    bad = PlanFile(plan.path, arrays, plan.meta)
+    opts = dict(engine="kinematic", hold=3.0, renderer="opencv", camera_rate=10.0)
+    open_loop = execute_plan(bad, ExecutionOptions(**opts))
+    closed = execute_plan(bad, ExecutionOptions(**opts, closed_loop=True, gain=2.0))
+    e_open = np.abs(open_loop.measured_features[-1] - open_loop.planned_features[-1]).max()
+    e_closed = np.abs(closed.measured_features[-1] - closed.planned_features[-1]).max()
+    assert e_open > 1.0 and e_closed < 0.1 * e_open
+    assert closed.summary()["attitude_drift_max_rad"] < 1e-5  # corrections are reactionless
+
+
+def test_cli_refuses_a_table1_plan_in_one_line_naming_physical(short_plan, tmp_path):
+    path, _ = short_plan
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    meta["urdf"] = builtin_urdf("table1")
+    arrays["meta"] = np.array(json.dumps(meta))
+    bad = tmp_path / "table1.npz"
+    np.savez(bad, **arrays)
+    r = run_cli("execute", str(bad), "--out", str(tmp_path / "e.npz"))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "physical" in lines[0] and "Traceback" not in r.stderr
