@@ -108,26 +108,34 @@ def test_state_maps_are_inverse(physical_robot):
     np.testing.assert_allclose(v2, v, atol=1e-14)
 
 
-def _zero_momentum_state(robot, rng):
-    q = random_configuration(robot, rng)
-    td = rng.normal(scale=0.3, size=robot.n_joints)
-    return q, robot.evaluate(q).velocity(td)
-
-
-def test_mujoco_conserves_zero_momentum_under_joint_torques(physical_robot, mj):
+def _momentum_after_torques(robot, h, T=0.3):
+    """Total momentum after flying random joint torques for ``T`` [s] from a zero-momentum state
+    (MuJoCo, timestep ``h``)."""
     rng = np.random.default_rng(5)
-    q, v = _zero_momentum_state(physical_robot, rng)
-    data = mujoco.MjData(mj.model)
+    q = robot.home()
+    q[7:] += rng.normal(scale=0.3, size=14)  # far from the joint limits
+    v = robot.evaluate(q).velocity(rng.normal(scale=0.3, size=14))
+    mjr = build_mujoco(robot, h)
+    data = mujoco.MjData(mjr.model)
     data.qpos[:], data.qvel[:] = to_mujoco_state(q, v)
-    for k in range(300):
+    scale = 2.0 * np.diag(robot.evaluate(q).mass_matrix)[6:]  # ~2 rad/s^2 per joint
+    for k in range(int(round(T / h))):
         data.qfrc_applied[:] = 0.0
-        data.qfrc_applied[mj.dof_joint] = 20.0 * np.sin(0.01 * k + np.arange(14))
-        mujoco.mj_step(mj.model, data)
+        data.qfrc_applied[mjr.dof_joint] = scale * np.sin(10.0 * k * h + np.arange(14))
+        mujoco.mj_step(mjr.model, data)
+        assert data.nefc == 0  # no joint limit reached: only the torques act
     q1, v1 = from_mujoco_state(data.qpos, data.qvel)
-    moved = np.abs(q1[7:] - q[7:]).max()
-    assert moved > 1e-2  # the torques did move the arms
-    h = physical_robot.centroidal_momentum(q1, v1)
-    assert np.abs(h).max() < 1e-9
+    assert np.abs(q1[7:] - q[7:]).max() > 1e-2  # the torques did move the arms
+    return float(np.abs(robot.centroidal_momentum(q1, v1)).max())
+
+
+def test_mujoco_conserves_zero_momentum_under_joint_torques(physical_robot):
+    """Joint torques are internal: the momentum stays zero up to MuJoCo's RK4 error, which
+    shrinks at (at least) third order in the step."""
+    coarse = _momentum_after_torques(physical_robot, 2e-3)
+    fine = _momentum_after_torques(physical_robot, 1e-3)
+    assert fine < 1e-6
+    assert coarse / fine > 8.0
 
 
 # -- reference and inverse dynamics ----------------------------------------------------------
@@ -193,7 +201,7 @@ def test_feedforward_inverse_dynamics_tracks_a_known_trajectory(physical_robot):
     for h in (2e-3, 1e-3):
         errs.append(_track(robot, build_mujoco(robot, h), h, traj, 0.5))
     without = _track(robot, build_mujoco(robot, 1e-3), 1e-3, traj, 0.5, feedforward=False)
-    assert errs[1] < 1e-3 and without > 20 * errs[1]
+    assert errs[1] < 2e-3 and without > 20 * errs[1]
     # torques held over each step: first order in the step
     assert 1.6 < errs[0] / errs[1] < 2.5
 

@@ -1,0 +1,175 @@
+"""Write docs/execution.md: fly the five Table II rows on the physical robot and tabulate.
+
+For each row (scenario ``<name>-physical``, its feature count, planner seed 0) the plan is made
+with the library (as ``reactionless plan`` does) and flown four ways:
+
+- ``kinematic``: perfect tracking of the joint reference (what the reference itself does to the
+  base), 1 Hz images (drift only);
+- ``mujoco``, open loop, noise-free images;
+- ``mujoco``, open loop, 0.5 px measurement noise;
+- ``mujoco``, closed loop, 0.5 px measurement noise;
+
+with every other option at its default (1 kHz control, 30 Hz images). The numbers go to
+``docs/execution_results.json`` and the tables into docs/execution.md.
+
+    python tools/make_execution_doc.py [--workers 2]        # ~1 h on two loaded cores
+    python tools/make_execution_doc.py --from-results        # rewrite the doc from the JSON
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from multiprocessing import Pool
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src"))
+DOC = ROOT / "docs" / "execution.md"
+RESULTS = ROOT / "docs" / "execution_results.json"
+ROWS = (
+    ("symmetric", 6),
+    ("symmetric", 10),
+    ("moderately-unsymmetric", 6),
+    ("moderately-unsymmetric", 10),
+    ("extremely-unsymmetric", 6),
+)
+FLIGHTS = {
+    "kinematic": dict(engine="kinematic", camera_rate=1.0),
+    "open": dict(engine="mujoco"),
+    "open_noise": dict(engine="mujoco", noise=0.5),
+    "closed_noise": dict(engine="mujoco", noise=0.5, closed_loop=True),
+}
+
+
+def plan_row(name: str, nf: int, folder: str) -> str:
+    from reactionless.planfile import write_plan
+    from reactionless.planner import ImageSpaceRRT
+    from reactionless.scenario import load_scenario
+
+    sc = load_scenario(f"{name}-physical", features=nf)
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    path = os.path.join(folder, f"{name}-{nf}.npz")
+    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    return path
+
+
+def fly(job: tuple[str, int, str, str]) -> tuple[str, int, str, dict]:
+    name, nf, flight, path = job
+    from reactionless.execute import simulate_execution
+    from reactionless.execution import ExecutionOptions, execute_plan
+    from reactionless.planfile import read_plan
+
+    plan = read_plan(path)
+    t0 = time.perf_counter()
+    s = execute_plan(plan, ExecutionOptions(**FLIGHTS[flight])).summary()
+    s["wall_time_s"] = time.perf_counter() - t0
+    s.pop("peak_torque_nm", None)
+    if flight == "kinematic":  # the held-rates model of verify, for comparison
+        robot = plan.robot()
+        a = plan.arrays
+        ex = simulate_execution(
+            robot, plan.configurations()[0], a["joint_velocities"], float(plan.meta["dt"]), 2
+        )
+        s["held_rates_drift_rad"] = ex.max_attitude_drift
+        s["plan_samples"] = plan.n_samples
+    return name, nf, flight, s
+
+
+def run(workers: int) -> dict:
+    results: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {(n, f): plan_row(n, f, tmp) for n, f in ROWS}
+        jobs = [(n, f, fl, paths[(n, f)]) for n, f in ROWS for fl in FLIGHTS]
+        with Pool(workers) as pool:
+            for name, nf, flight, s in pool.imap_unordered(fly, jobs):
+                results.setdefault(f"{name}/{nf}", {})[flight] = s
+                print(f"{name} {nf} {flight}: drift {s['attitude_drift_max_rad']:.3g} rad, "
+                      f"final {list(s['final_error_px'].values())} px", flush=True)
+    return results
+
+
+def _e(x: float) -> str:
+    return f"{x:.2e}"
+
+
+def _px(d: dict) -> str:
+    return " / ".join(f"{v:.3f}" for v in d.values())
+
+
+def render(results: dict) -> str:
+    lines = [HEADER]
+    lines.append("## Open loop, noise-free images (targets: drift <= 1e-6 rad, error <= 1 px)\n")
+    lines.append(
+        "| row | samples | drift max [rad] | drift final [rad] | final error cam1 / cam2 [px] "
+        "| peak torque / limit | tracking max [rad] | status |"
+    )
+    lines.append("|---|---:|---:|---:|---:|---:|---:|---|")
+    for n, f in ROWS:
+        r = results[f"{n}/{f}"]
+        o, k = r["open"], r["kinematic"]
+        lines.append(
+            f"| {n}, {f} | {k['plan_samples']} | {_e(o['attitude_drift_max_rad'])} "
+            f"| {_e(o['attitude_drift_final_rad'])} | {_px(o['final_error_px'])} "
+            f"| {o['peak_torque_ratio']:.3f} | {_e(o['tracking_error_max_rad'])} | {o['status']} |"
+        )
+    lines.append("\n## Where the drift comes from\n")
+    lines.append(DRIFT_TEXT)
+    lines.append(
+        "| row | mujoco (torques) [rad] | kinematic, Hermite reference [rad] "
+        "| held rates (verify's model) [rad] |"
+    )
+    lines.append("|---|---:|---:|---:|")
+    for n, f in ROWS:
+        r = results[f"{n}/{f}"]
+        lines.append(
+            f"| {n}, {f} | {_e(r['open']['attitude_drift_max_rad'])} "
+            f"| {_e(r['kinematic']['attitude_drift_max_rad'])} "
+            f"| {_e(r['kinematic']['held_rates_drift_rad'])} |"
+        )
+    lines.append("\n## 0.5 px measurement noise, open and closed loop\n")
+    lines.append(
+        "| row | open: drift max [rad] | open: final error [px] | closed: drift max [rad] "
+        "| closed: final error [px] | closed: peak torque / limit |"
+    )
+    lines.append("|---|---:|---:|---:|---:|---:|")
+    for n, f in ROWS:
+        r = results[f"{n}/{f}"]
+        a, c = r["open_noise"], r["closed_noise"]
+        lines.append(
+            f"| {n}, {f} | {_e(a['attitude_drift_max_rad'])} | {_px(a['final_error_px'])} "
+            f"| {_e(c['attitude_drift_max_rad'])} | {_px(c['final_error_px'])} "
+            f"| {c['peak_torque_ratio']:.3f} |"
+        )
+    lines.append(FOOTER)
+    return "\n".join(lines) + "\n"
+
+
+HEADER = (ROOT / "tools" / "execution_doc_header.md").read_text() if (
+    ROOT / "tools" / "execution_doc_header.md"
+).exists() else "# Execution\n"
+DRIFT_TEXT = ""
+FOOTER = ""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--from-results", action="store_true", help="only rewrite the doc")
+    args = ap.parse_args()
+    if args.from_results:
+        results = json.loads(RESULTS.read_text())
+    else:
+        results = run(args.workers)
+        RESULTS.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+    DOC.write_text(render(results))
+    print(f"wrote {DOC}" + ("" if args.from_results else f" and {RESULTS}"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
