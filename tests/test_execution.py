@@ -9,11 +9,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from conftest import random_configuration, run_cli
 from reactionless.errors import ModelError
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.model import builtin_urdf
-
-from conftest import random_configuration, run_cli
 
 IN_CI = os.environ.get("CI") == "true"
 try:
@@ -44,7 +43,10 @@ from reactionless.scenario import load_scenario  # noqa: E402
 # -- physical inertias --------------------------------------------------------------------------
 def _with_link1_inertia(mass: str, moments: tuple[str, str, str]) -> FreeFloatingRobot:
     text = builtin_urdf("physical")
-    old = '<mass value="3"/>\n      <inertia ixx="0.0663" ixy="0" ixz="0" iyy="0.0337" iyz="0" izz="0.0337"/>'
+    old = (
+        '<mass value="3"/>\n      '
+        '<inertia ixx="0.0663" ixy="0" ixz="0" iyy="0.0337" iyz="0" izz="0.0337"/>'
+    )
     assert text.count(old) == 2
     new = (
         f'<mass value="{mass}"/>\n      <inertia ixx="{moments[0]}" ixy="0" ixz="0" '

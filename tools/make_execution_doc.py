@@ -88,8 +88,11 @@ def run(workers: int) -> dict:
         with Pool(workers) as pool:
             for name, nf, flight, s in pool.imap_unordered(fly, jobs):
                 results.setdefault(f"{name}/{nf}", {})[flight] = s
-                print(f"{name} {nf} {flight}: drift {s['attitude_drift_max_rad']:.3g} rad, "
-                      f"final {list(s['final_error_px'].values())} px", flush=True)
+                print(
+                    f"{name} {nf} {flight}: drift {s['attitude_drift_max_rad']:.3g} rad, "
+                    f"final {list(s['final_error_px'].values())} px",
+                    flush=True,
+                )
     return results
 
 
@@ -149,9 +152,11 @@ def render(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-HEADER = (ROOT / "tools" / "execution_doc_header.md").read_text() if (
-    ROOT / "tools" / "execution_doc_header.md"
-).exists() else "# Execution\n"
+HEADER = (
+    (ROOT / "tools" / "execution_doc_header.md").read_text()
+    if (ROOT / "tools" / "execution_doc_header.md").exists()
+    else "# Execution\n"
+)
 DRIFT_TEXT = ""
 FOOTER = ""
 

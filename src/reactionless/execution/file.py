@@ -66,7 +66,7 @@ def write_execution(path: str | Path, result: ExecutionResult, plan: PlanFile) -
     }
     arrays["meta"] = np.array(json.dumps(meta))
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, allow_pickle=False, **arrays)
     p = Path(path)
     atomic_write_bytes(p, lambda f: f.write(buf.getvalue()))
     return p

@@ -99,9 +99,11 @@ class HermiteReference:
 class FreeFloatingInverseDynamics:
     """Joint torques [N m] for commanded joint accelerations with no base wrench (module docstring).
 
-    Uses its own copy of the robot's Pinocchio model with gravity zero."""
+    The mass matrix is the robot's (``FreeFloatingRobot``, one implementation); the Coriolis and
+    centrifugal forces come from a copy of its Pinocchio model with gravity zero."""
 
     def __init__(self, robot: FreeFloatingRobot):
+        self.robot = robot
         self.model = pin.Model(robot.model)
         self.model.gravity = pin.Motion.Zero()
         self.data = self.model.createData()
@@ -109,8 +111,7 @@ class FreeFloatingInverseDynamics:
     def torque(self, q: np.ndarray, v: np.ndarray, a_joint: np.ndarray) -> np.ndarray:
         """``tau`` (n,) realising joint accelerations ``a_joint`` [rad/s^2] at state ``(q, v)``
         (Pinocchio convention) with zero wrench on the base."""
-        M = pin.crba(self.model, self.data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = self.robot._mass_matrix(q)
         h = pin.nonLinearEffects(self.model, self.data, q, v)
         a_b = -np.linalg.solve(M[:6, :6], M[:6, 6:] @ a_joint + h[:6])
         return M[6:, :6] @ a_b + M[6:, 6:] @ a_joint + h[6:]
