@@ -15,6 +15,7 @@ from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.model import builtin_urdf
 
 IN_CI = os.environ.get("CI") == "true"
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen, no display
 try:
     import mujoco  # noqa: F401
 
@@ -38,6 +39,7 @@ from reactionless.execution.reference import sample_rates  # noqa: E402
 from reactionless.planfile import PlanFile, read_plan, write_plan  # noqa: E402
 from reactionless.planner import ImageSpaceRRT  # noqa: E402
 from reactionless.scenario import load_scenario  # noqa: E402
+from reactionless.vision import feature_scale  # noqa: E402
 
 
 # -- physical inertias --------------------------------------------------------------------------
@@ -232,9 +234,15 @@ def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
     assert s["attitude_drift_max_rad"] < 1e-5
     assert s["momentum_max"] < 1e-8
     assert s["tracking_error_max_rad"] < 1e-4
-    # features measured from the images follow the plan's to a fraction of a pixel
-    dev = np.abs(res.measured_features - res.planned_features)[:, [0, 1, 3, 4]]
-    assert dev.max() < 0.2
+    # features measured from the images follow the plan's: within a pixel along the way (the
+    # planned features are interpolated linearly between samples), to a few hundredths of a
+    # pixel once at rest on the last sample (scaled units: the area by 2 sqrt(a_d))
+    dev = np.abs(res.measured_features - res.planned_features) * feature_scale(
+        res.desired_features, 2
+    )
+    assert dev.max() < 1.0
+    at_rest = res.camera_time > plan["time"][-1] + 0.02
+    assert at_rest.sum() >= 2 and dev[at_rest].max() < 0.05
     out = write_execution(tmp_path / "exec.npz", res, plan)
     with np.load(out, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
@@ -249,7 +257,7 @@ def test_kinematic_engine_tracks_perfectly_and_conserves_momentum(short_plan):
     res = execute_plan(plan, ExecutionOptions(engine="kinematic", hold=0.0, renderer="opencv"))
     s = res.summary()
     assert s["renderer"] == "opencv"
-    assert s["tracking_error_max_rad"] == 0.0
+    assert s["tracking_error_max_rad"] < 1e-14  # rounding only
     assert s["momentum_max"] < 1e-9
     # the base turns only between nodes: small but not zero
     assert 0.0 < s["attitude_drift_max_rad"] < 1e-5
@@ -262,7 +270,7 @@ def test_closed_loop_corrects_a_joint_offset(short_plan):
     jp[:, 1] += 2e-3  # the reference is off by 2 mrad: the cameras see it
     arrays["joint_positions"] = jp
     bad = PlanFile(plan.path, arrays, plan.meta)
-    opts = dict(engine="kinematic", hold=3.0, renderer="opencv", camera_rate=10.0)
+    opts = dict(engine="kinematic", hold=3.0, renderer="opencv", camera_rate=10.0, rate=250.0)
     open_loop = execute_plan(bad, ExecutionOptions(**opts))
     closed = execute_plan(bad, ExecutionOptions(**opts, closed_loop=True, gain=2.0))
     e_open = np.abs(open_loop.measured_features[-1] - open_loop.planned_features[-1]).max()
