@@ -216,6 +216,16 @@ def _delete(d: dict, key: str) -> None:
 
 
 # -- the cases ----------------------------------------------------------------------------------
+def execute_plan_file(*extra: str):
+    """A setup running ``execute`` on the valid plan (Table I robot) with ``extra`` options."""
+
+    def setup(folder: Path, plan: Path) -> list[str]:
+        (folder / PLAN).write_bytes(plan.read_bytes())
+        return ["execute", PLAN, "--out", "exec.npz", *extra]
+
+    return setup
+
+
 S, U, O, C, P = "Scenario file", "Robot (URDF)", "Planner options", "Command line", "Plan files"
 E = "reactionless: error: "
 
@@ -946,6 +956,26 @@ CASES: list[Case] = [
         "a NaN in array `joint_velocities`",
         E + "plan.npz: array 'joint_velocities' has non-finite entries",
         plan_variant(lambda a: a["joint_velocities"].__setitem__((1, 0), np.nan)),
+        needs_plan=True,
+    ),
+    Case(
+        "execute-not-physical",
+        P,
+        "`execute` on a plan of the Table I robot (massless link 7, impossible inertias)",
+        E
+        + "the robot's inertias are not physical (link arm1_link1: inertia not positive "
+        "definite, and 11 more); a dynamic execution needs a physical robot: plan on the "
+        "built-in 'physical' variant (e.g. --scenario symmetric-physical, or [robot] builtin "
+        '= "physical")',
+        execute_plan_file(),
+        needs_plan=True,
+    ),
+    Case(
+        "execute-camera-rate",
+        C,
+        "`execute plan.npz --camera-rate 0`",
+        E + "--camera-rate must be a positive number [Hz]",
+        execute_plan_file("--camera-rate", "0"),
         needs_plan=True,
     ),
 ]
