@@ -14,6 +14,7 @@ with every other option at its default (1 kHz control, 30 Hz images). The number
 
     python tools/make_execution_doc.py [--workers 2]        # ~1 h on two loaded cores
     python tools/make_execution_doc.py --from-results        # rewrite the doc from the JSON
+    python tools/make_execution_doc.py --flights open_noise  # re-fly some, keep the others
 """
 
 from __future__ import annotations
@@ -80,11 +81,10 @@ def fly(job: tuple[str, int, str, str]) -> tuple[str, int, str, dict]:
     return name, nf, flight, s
 
 
-def run(workers: int) -> dict:
-    results: dict = {}
+def run(workers: int, flights: list[str], results: dict) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         paths = {(n, f): plan_row(n, f, tmp) for n, f in ROWS}
-        jobs = [(n, f, fl, paths[(n, f)]) for n, f in ROWS for fl in FLIGHTS]
+        jobs = [(n, f, fl, paths[(n, f)]) for n, f in ROWS for fl in flights]
         with Pool(workers) as pool:
             for name, nf, flight, s in pool.imap_unordered(fly, jobs):
                 results.setdefault(f"{name}/{nf}", {})[flight] = s
@@ -136,18 +136,21 @@ def render(results: dict) -> str:
         )
     lines.append("\n## 0.5 px measurement noise, open and closed loop\n")
     lines.append(
-        "| row | open: drift max [rad] | open: final error [px] | closed: drift max [rad] "
-        "| closed: final error [px] | closed: peak torque / limit |"
+        "| row | loop | drift max [rad] | drift final [rad] | final error [px] "
+        "| noise-free [px] | peak torque / limit | status |"
     )
-    lines.append("|---|---:|---:|---:|---:|---:|")
+    lines.append("|---|---|---:|---:|---:|---:|---:|---|")
     for n, f in ROWS:
         r = results[f"{n}/{f}"]
-        a, c = r["open_noise"], r["closed_noise"]
-        lines.append(
-            f"| {n}, {f} | {_e(a['attitude_drift_max_rad'])} | {_px(a['final_error_px'])} "
-            f"| {_e(c['attitude_drift_max_rad'])} | {_px(c['final_error_px'])} "
-            f"| {c['peak_torque_ratio']:.3f} |"
-        )
+        for loop, key in (("open", "open_noise"), ("closed", "closed_noise")):
+            a = r[key]
+            clean = a.get("final_error_noise_free_px")
+            lines.append(
+                f"| {n}, {f} | {loop} | {_e(a['attitude_drift_max_rad'])} "
+                f"| {_e(a['attitude_drift_final_rad'])} | {_px(a['final_error_px'])} "
+                f"| {_px(clean) if clean else 'n/a'} | {a['peak_torque_ratio']:.3f} "
+                f"| {a['status']} |"
+            )
     lines.append(FOOTER)
     return "\n".join(lines) + "\n"
 
@@ -165,11 +168,19 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--from-results", action="store_true", help="only rewrite the doc")
+    ap.add_argument(
+        "--flights",
+        nargs="+",
+        choices=list(FLIGHTS),
+        default=list(FLIGHTS),
+        help="fly only these (the others are kept from the results file)",
+    )
     args = ap.parse_args()
+    old = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
     if args.from_results:
-        results = json.loads(RESULTS.read_text())
+        results = old
     else:
-        results = run(args.workers)
+        results = run(args.workers, args.flights, old if args.flights != list(FLIGHTS) else {})
         RESULTS.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     DOC.write_text(render(results))
     print(f"wrote {DOC}" + ("" if args.from_results else f" and {RESULTS}"))

@@ -122,6 +122,7 @@ class ExecutionResult:
     effort_limits: np.ndarray
     final_error_px: list[float] = field(default_factory=list)
     camera_names: list[str] = field(default_factory=list)
+    final_error_clean_px: list[float] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         """The numbers of the report (``--json``)."""
@@ -151,6 +152,9 @@ class ExecutionResult:
             "attitude_drift_max_rad": drift_max,
             "attitude_drift_final_rad": drift_final,
             "final_error_px": dict(zip(self.camera_names, self.final_error_px, strict=True)),
+            "final_error_noise_free_px": dict(
+                zip(self.camera_names, self.final_error_clean_px, strict=True)
+            ),
             "peak_torque_nm": [float(x) for x in peak],
             "peak_torque_ratio": ratio,
             "tracking_error_max_rad": float(track.max()),
@@ -273,6 +277,9 @@ def execute_plan(
     rig.close()
     meas_a = np.array(meas)
     final_err = per_camera_errors(meas_a[-1], s_d, scale, ncam)
+    # the same last images measured without the measurement noise (what the cameras saw)
+    clean = _measure(images, system, plan_feats, a["time"], T[-1], 0.0, scale, rng)
+    clean_err = per_camera_errors(clean, s_d, scale, ncam)
     limits = np.asarray(robot.model.effortLimit[6:], dtype=float)
     return ExecutionResult(
         options,
@@ -293,6 +300,7 @@ def execute_plan(
         limits,
         [float(e) for e in final_err],
         [m.name for m in system.mounts],
+        [float(e) for e in clean_err],
     )
 
 
