@@ -145,6 +145,8 @@ def render(results: dict) -> str:
         for loop, key in (("open", "open_noise"), ("closed", "closed_noise")):
             a = r[key]
             clean = a.get("final_error_noise_free_px")
+            if clean is None and loop == "open":  # open loop, noise leaves the motion alone
+                clean = r["open"]["final_error_px"]
             lines.append(
                 f"| {n}, {f} | {loop} | {_e(a['attitude_drift_max_rad'])} "
                 f"| {_e(a['attitude_drift_final_rad'])} | {_px(a['final_error_px'])} "
@@ -175,15 +177,20 @@ def main() -> int:
         default=list(FLIGHTS),
         help="fly only these (the others are kept from the results file)",
     )
+    ap.add_argument("--results", type=Path, default=RESULTS, help="results JSON to update")
     args = ap.parse_args()
-    old = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    results_path = args.results
+    old = json.loads(results_path.read_text()) if results_path.exists() else {}
     if args.from_results:
         results = old
     else:
         results = run(args.workers, args.flights, old if args.flights != list(FLIGHTS) else {})
-        RESULTS.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
-    DOC.write_text(render(results))
-    print(f"wrote {DOC}" + ("" if args.from_results else f" and {RESULTS}"))
+        results_path.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+    if all(f"{n}/{f}" in results and len(results[f"{n}/{f}"]) == len(FLIGHTS) for n, f in ROWS):
+        DOC.write_text(render(results))
+        print(f"wrote {DOC}")
+    if not args.from_results:
+        print(f"wrote {results_path}")
     return 0
 
 
