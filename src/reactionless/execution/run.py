@@ -4,12 +4,17 @@ cameras rendering images, features measured from them, optionally closing the lo
 Loop, at the control rate (default 1 kHz, step ``h``), from ``t = 0`` to the plan's end plus
 ``hold`` seconds:
 
-1. on a camera tick (default 30 Hz): render each camera, measure the features from the images
-   (``cameras.py``); with ``closed_loop``, the reactionless law at the current state maps the
-   feature error to a joint-rate correction ``dtheta_dot = J_r (-gain (s_measured -
-   s_planned(t)))`` (eq. 6: it keeps the base still), held until the next tick and integrated into
-   a joint offset; ``s_planned(t)`` is the plan's features interpolated linearly in time;
-2. the joint reference is the plan's C^1 Hermite trajectory (``reference.py``) plus that offset;
+1. on a camera tick (default 30 Hz): render each camera and measure the features from the
+   images (``cameras.py``);
+2. open loop, the joint reference is the plan's C^1 Hermite trajectory (``reference.py``).
+   Closed loop, the reactionless law flies the planned feature trajectory: at every control
+   step, ``theta_dot_ref = J_r(q) (s_dot_planned(t) - gain (s_measured - s_planned(t)))``
+   (eq. 6 at the current state: no base rotation there), with the error of the last image and
+   ``s_planned`` the plan's features, linear in time between samples; the reference angles
+   integrate that rate and the feed-forward acceleration is the Hermite curve's. (Two earlier
+   versions added a correction to the Hermite reference: that turned the base by ~7e-5 rad on a
+   10-feature row, because the plan's rates are reactionless only on the planned path, not at
+   the corrected angles.)
 3. ``mujoco``: joint torques from the free-floating inverse dynamics of the reference
    acceleration plus PD on the joint error (``reference.py``), held over the step; MuJoCo
    integrates the true dynamics (RK4, timestep ``h``). ``kinematic``: the joints follow the
@@ -223,8 +228,8 @@ def execute_plan(
     DRIFT = np.empty(rows)
     MOM = np.empty(rows)
     cam_t, meas, planned = [], [], []
-    offset = np.zeros(n)
-    dtd = np.zeros(n)
+    theta_cl = q[7:].copy()  # closed loop: the reference, integrated from the law's rates
+    error = np.zeros(len(s_d))  # closed loop: measured - planned features of the last image
     images: list[np.ndarray] = []
     dof = mj.dof_joint
     kinematic = options.engine == "kinematic"
@@ -249,17 +254,17 @@ def execute_plan(
             meas.append(s)
             planned.append(sp)
             if options.closed_loop and np.all(np.isfinite(s)):
-                st = system.evaluate(q)
-                dtd = st.theta_dot(-options.gain * (s - sp))
-        th_r = th_r + offset
-        thd_r = thd_r + dtd
+                error = s - sp
+        if options.closed_loop:  # the law at the current state: reactionless at every step
+            s_dot = _planned_rate(a["time"], plan_feats, t) - options.gain * error
+            th_r, thd_r = theta_cl, system.evaluate(q).theta_dot(s_dot)
         Q[k], TD[k], REF[k] = q, v[6:], th_r
         DRIFT[k] = attitude_angle(Q[0], q)
         MOM[k] = float(np.linalg.norm(robot.centroidal_momentum(q, v)))
         if k == rows - 1:
             break
         if kinematic:
-            q, v = _kinematic_step(robot, ref, q, t, h, offset, dtd)
+            q, v = _kinematic_step(robot, _path(ref, options.closed_loop, t, th_r, thd_r), q, t, h)
         else:
             acc = thdd_r + options.kp * (th_r - q[7:]) + options.kd * (thd_r - v[6:])
             tau = ID.torque(q, v, acc)
@@ -268,7 +273,7 @@ def execute_plan(
             data.qfrc_applied[dof] = tau
             mujoco.mj_step(mj.model, data)
             q, v = from_mujoco_state(data.qpos, data.qvel)
-        offset = offset + h * dtd
+        theta_cl = th_r + h * thd_r
         if kinematic:
             sync()
         if progress is not None and k % 1000 == 0:
@@ -318,18 +323,34 @@ def _measure(images, system, plan_feats, plan_time, t, noise, scale, rng) -> np.
     return s
 
 
-def _kinematic_step(robot, ref, q, t, h, offset, dtd) -> tuple[np.ndarray, np.ndarray]:
-    """Perfect tracking over ``[t, t + h]``: joints on the reference, base from zero momentum
-    (4th-order commutator-free Magnus, as ``execute.py``)."""
+def _planned_rate(plan_time: np.ndarray, feats: np.ndarray, t: float) -> np.ndarray:
+    """Rate [px/s] of the planned feature trajectory (linear between samples, 0 after the end)."""
+    if t >= plan_time[-1]:
+        return np.zeros(feats.shape[1])
+    i = min(int(np.searchsorted(plan_time, t, side="right")) - 1, len(plan_time) - 2)
+    return (feats[i + 1] - feats[i]) / (plan_time[i + 1] - plan_time[i])
+
+
+def _path(ref: HermiteReference, closed: bool, t: float, th: np.ndarray, thd: np.ndarray):
+    """Joint reference over one step from ``t``: the Hermite curve, or (closed loop) the law's
+    rate held from ``th``."""
+    if closed:
+        return lambda tt: (th + (tt - t) * thd, thd)
+    return lambda tt: ref(tt)[:2]
+
+
+def _kinematic_step(robot, path, q, t, h) -> tuple[np.ndarray, np.ndarray]:
+    """Perfect tracking of ``path(tt) -> (theta, theta_dot)`` over ``[t, t + h]``, the base from
+    zero momentum (4th-order commutator-free Magnus, as ``execute.py``)."""
     c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
     wa, wb = 0.25 + np.sqrt(3) / 6, 0.25 - np.sqrt(3) / 6
     qj = np.zeros(robot.nq)
     qj[6] = 1.0
 
     def twist(tt: float) -> np.ndarray:
-        th, thd, _ = ref(tt)
-        qj[7:] = th + offset + (tt - t) * dtd
-        return robot.base_map(qj) @ (thd + dtd)
+        th, thd = path(tt)
+        qj[7:] = th
+        return robot.base_map(qj) @ thd
 
     A1, A2 = twist(t + c1 * h), twist(t + c2 * h)
     g = pin.XYZQUATToSE3(q[:7])
@@ -338,9 +359,8 @@ def _kinematic_step(robot, ref, q, t, h, offset, dtd) -> tuple[np.ndarray, np.nd
         * pin.exp6(pin.Motion(h * (wa * A1 + wb * A2)))
         * pin.exp6(pin.Motion(h * (wb * A1 + wa * A2)))
     )
-    th, thd, _ = ref(t + h)
-    theta = th + offset + h * dtd
+    theta, thd = path(t + h)
     qn = np.concatenate([pin.SE3ToXYZQUAT(g), theta])
     qj[7:] = theta
-    vn = np.concatenate([robot.base_map(qj) @ (thd + dtd), thd + dtd])
+    vn = np.concatenate([robot.base_map(qj) @ thd, thd])
     return qn, vn
