@@ -44,7 +44,7 @@ def setup():
         CameraMount(m.name, m.frame, PinholeCamera(**INTRINSICS), m.target) for m in sc.mounts
     ]
     mj = build_mujoco(robot, 1e-3, cams, [m.target.corners for m in mounts])
-    rig = CameraRig(mj, mounts, FeatureSpec(0), renderer="auto")
+    rig = CameraRig(mj, mounts, renderer="auto")
     if rig.renderer != "mujoco":
         if IN_CI:
             pytest.fail(f"no GL context in CI: {rig.why}")

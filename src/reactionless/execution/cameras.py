@@ -93,14 +93,12 @@ class CameraRig:
         self,
         mj: MujocoRobot,
         mounts: Sequence[CameraMount],
-        spec: FeatureSpec,
         renderer: str = "auto",
     ):
         if renderer not in ("auto", "mujoco", "opencv"):
             raise VisionError(f"unknown renderer {renderer!r}; valid: auto, mujoco, opencv")
         self.mj = mj
         self.mounts = tuple(mounts)
-        self.spec = spec
         self.why = ""
         self._gl: list = []
         if renderer != "opencv":

@@ -47,7 +47,7 @@ from reactionless.execution.reference import FreeFloatingInverseDynamics, Hermit
 from reactionless.metrics import per_camera_errors
 from reactionless.planfile import PlanFile
 from reactionless.servo import EyeInHandSystem
-from reactionless.vision import FeatureSpec, feature_scale
+from reactionless.vision import feature_scale
 
 __all__ = ["ExecutionOptions", "ExecutionResult", "execute_plan", "plan_system", "LIMITS"]
 
@@ -171,15 +171,16 @@ class ExecutionResult:
 
 
 def plan_system(plan: PlanFile) -> EyeInHandSystem:
-    """The eye-in-hand system of a plan file (robot, cameras, the feature choice of its names)."""
-    robot = plan.robot()
-    mounts = plan.mounts()
-    names = plan.meta["feature_names"]
-    corner = None
-    if len(names) // len(mounts) == 5:
-        corner = int(names[3].split(".")[-2][1:])
-    system = EyeInHandSystem(robot, mounts, FeatureSpec(corner))
-    if list(system.feature_names) != list(names):
+    """The eye-in-hand system of a plan file (robot, cameras, each camera's features). The
+    orientation feature is not measured from images here: refused in one line."""
+    specs = plan.feature_specs()
+    if any(sp.orientation for sp in specs):
+        raise ConfigurationError(
+            f"{plan.path}: execute measures centroid, area and corner features from images; "
+            "the orientation feature is not supported yet"
+        )
+    system = EyeInHandSystem(plan.robot(), plan.mounts(), specs)
+    if list(system.feature_names) != list(plan.meta["feature_names"]):
         raise PlanFileError(f"{plan.path}: feature names in the file do not match its cameras")
     return system
 
@@ -206,13 +207,13 @@ def execute_plan(
     h = 1.0 / options.rate
     mj = build_mujoco(robot, h, cams, [m.target.corners for m in system.mounts])
     data = mujoco.MjData(mj.model)
-    rig = CameraRig(mj, system.mounts, system.spec, options.renderer)
+    rig = CameraRig(mj, system.mounts, options.renderer)
     ref = HermiteReference.from_plan(a["time"], a["joint_positions"], a["joint_velocities"])
     ID = FreeFloatingInverseDynamics(robot)
     rng = np.random.default_rng(options.seed)
     s_d = np.asarray(a["desired_features"], dtype=float)
-    ncam = len(system.mounts)
-    scale = feature_scale(s_d, ncam)
+    scale = feature_scale(s_d, list(system.specs))
+    slices = system.camera_slices()
     plan_feats = np.asarray(a["features"], dtype=float)
     n = robot.n_joints
     q = plan.configurations()[0].copy()
@@ -281,10 +282,10 @@ def execute_plan(
     TAU[-1] = TAU[-2] if rows > 1 else 0.0
     rig.close()
     meas_a = np.array(meas)
-    final_err = per_camera_errors(meas_a[-1], s_d, scale, ncam)
+    final_err = per_camera_errors(meas_a[-1], s_d, scale, slices)
     # the same last images measured without the measurement noise (what the cameras saw)
     clean = _measure(images, system, plan_feats, a["time"], T[-1], 0.0, scale, rng)
-    clean_err = per_camera_errors(clean, s_d, scale, ncam)
+    clean_err = per_camera_errors(clean, s_d, scale, slices)
     limits = np.asarray(robot.model.effortLimit[6:], dtype=float)
     return ExecutionResult(
         options,
@@ -314,9 +315,9 @@ def _measure(images, system, plan_feats, plan_time, t, noise, scale, rng) -> np.
     hint_all = _planned(plan_time, plan_feats, t)
     out = []
     for k, img in enumerate(images):
-        sl = system.camera_slices()[k]
-        hint = hint_all[sl][3:5] if system.spec.corner is not None else None
-        out.append(measure_features(img, system.spec, hint))
+        sl, sp = system.camera_slices()[k], system.specs[k]
+        hint = hint_all[sl][3:5] if sp.corner is not None else None
+        out.append(measure_features(img, sp, hint))
     s = np.concatenate(out)
     if noise > 0.0:
         s = s + rng.normal(0.0, noise, size=s.shape) / scale
