@@ -143,7 +143,10 @@ def render(results: dict) -> str:
     for n, f in ROWS:
         r = results[f"{n}/{f}"]
         for loop, key in (("open", "open_noise"), ("closed", "closed_noise")):
-            a = r[key]
+            a = r.get(key)
+            if a is None:
+                lines.append(f"| {n}, {f} | {loop} | not flown yet | | | | | |")
+                continue
             clean = a.get("final_error_noise_free_px")
             if clean is None and loop == "open":  # open loop, noise leaves the motion alone
                 clean = r["open"]["final_error_px"]
@@ -186,7 +189,8 @@ def main() -> int:
     else:
         results = run(args.workers, args.flights, old if args.flights != list(FLIGHTS) else {})
         results_path.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
-    if all(f"{n}/{f}" in results and len(results[f"{n}/{f}"]) == len(FLIGHTS) for n, f in ROWS):
+    needed = ("kinematic", "open")
+    if all(all(k in results.get(f"{n}/{f}", {}) for k in needed) for n, f in ROWS):
         DOC.write_text(render(results))
         print(f"wrote {DOC}")
     if not args.from_results:
