@@ -160,13 +160,27 @@ def render(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-HEADER = (
-    (ROOT / "tools" / "execution_doc_header.md").read_text()
-    if (ROOT / "tools" / "execution_doc_header.md").exists()
-    else "# Execution\n"
-)
-DRIFT_TEXT = ""
-FOOTER = ""
+HEADER = (ROOT / "tools" / "execution_doc.md.in").read_text()
+DRIFT_TEXT = """\
+The three columns fly the same plan three ways: MuJoCo under joint torques; the Hermite joint
+reference tracked perfectly (`--engine kinematic`); the plan's joint rates held over each
+interval (the model of `verify`, `reactionless.execute`). The torque-controlled flight drifts as
+much as its reference does, to three digits: tracking errors of a few microradians do not
+matter and the momentum stays zero (about 1e-14). **The drift is the planned joint motion's**:
+the plan's nodes come from the Euler step of the law, so the motion is reactionless at the nodes
+only; between them the Hermite curve (like the held rates) turns the base. Where a row exceeds
+1e-6 rad open loop, a plan whose nodes are states of a continuous reactionless motion (issue 11,
+item 1: 4th-order integration of the law) is the remedy, not the controller.
+"""
+FOOTER = """
+With noise, `final error` is what the noisy measurement reports at the last image (the noise is
+0.5 px per feature, about 0.87 px per camera for three features); `noise-free` is the same last
+image measured without the noise (open loop the noise does not change the motion, so it is the
+noise-free flight's). Closed-loop rows marked "not flown yet" need
+`python tools/make_execution_doc.py --flights closed_noise` (the closed loop changed after the
+first run: corrections added to the Hermite reference turned the base by up to 8.6e-4 rad on the
+10-feature rows; the law now flies the planned feature trajectory at every control step).
+"""
 
 
 def main() -> int:
