@@ -1,0 +1,216 @@
+"""Write docs/execution.md: fly the five Table II rows on the physical robot and tabulate.
+
+For each row (scenario ``<name>-physical``, its feature count, planner seed 0) the plan is made
+with the library (as ``reactionless plan`` does) and flown four ways:
+
+- ``kinematic``: perfect tracking of the joint reference (what the reference itself does to the
+  base), 1 Hz images (drift only);
+- ``mujoco``, open loop, noise-free images;
+- ``mujoco``, open loop, 0.5 px measurement noise;
+- ``mujoco``, closed loop, 0.5 px measurement noise;
+
+with every other option at its default (1 kHz control, 30 Hz images). The numbers go to
+``docs/execution_results.json`` and the tables into docs/execution.md.
+
+    python tools/make_execution_doc.py [--workers 2]        # ~1 h on two loaded cores
+    python tools/make_execution_doc.py --from-results        # rewrite the doc from the JSON
+    python tools/make_execution_doc.py --flights open_noise  # re-fly some, keep the others
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from multiprocessing import Pool
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src"))
+DOC = ROOT / "docs" / "execution.md"
+RESULTS = ROOT / "docs" / "execution_results.json"
+ROWS = (
+    ("symmetric", 6),
+    ("symmetric", 10),
+    ("moderately-unsymmetric", 6),
+    ("moderately-unsymmetric", 10),
+    ("extremely-unsymmetric", 6),
+)
+FLIGHTS = {
+    "kinematic": dict(engine="kinematic", camera_rate=1.0),
+    "open": dict(engine="mujoco"),
+    "open_noise": dict(engine="mujoco", noise=0.5),
+    "closed_noise": dict(engine="mujoco", noise=0.5, closed_loop=True),
+}
+
+
+def plan_row(name: str, nf: int, folder: str) -> str:
+    from reactionless.planfile import write_plan
+    from reactionless.planner import ImageSpaceRRT
+    from reactionless.scenario import load_scenario
+
+    sc = load_scenario(f"{name}-physical", features=nf)
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    path = os.path.join(folder, f"{name}-{nf}.npz")
+    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    return path
+
+
+def fly(job: tuple[str, int, str, str]) -> tuple[str, int, str, dict]:
+    name, nf, flight, path = job
+    from reactionless.execute import simulate_execution
+    from reactionless.execution import ExecutionOptions, execute_plan
+    from reactionless.planfile import read_plan
+
+    plan = read_plan(path)
+    t0 = time.perf_counter()
+    s = execute_plan(plan, ExecutionOptions(**FLIGHTS[flight])).summary()
+    s["wall_time_s"] = time.perf_counter() - t0
+    s.pop("peak_torque_nm", None)
+    if flight == "kinematic":  # the held-rates model of verify, for comparison
+        robot = plan.robot()
+        a = plan.arrays
+        ex = simulate_execution(
+            robot, plan.configurations()[0], a["joint_velocities"], float(plan.meta["dt"]), 2
+        )
+        s["held_rates_drift_rad"] = ex.max_attitude_drift
+        s["plan_samples"] = plan.n_samples
+    return name, nf, flight, s
+
+
+def run(workers: int, flights: list[str], results: dict) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {(n, f): plan_row(n, f, tmp) for n, f in ROWS}
+        jobs = [(n, f, fl, paths[(n, f)]) for n, f in ROWS for fl in flights]
+        with Pool(workers) as pool:
+            for name, nf, flight, s in pool.imap_unordered(fly, jobs):
+                results.setdefault(f"{name}/{nf}", {})[flight] = s
+                print(
+                    f"{name} {nf} {flight}: drift {s['attitude_drift_max_rad']:.3g} rad, "
+                    f"final {list(s['final_error_px'].values())} px",
+                    flush=True,
+                )
+    return results
+
+
+def _e(x: float) -> str:
+    return f"{x:.2e}"
+
+
+def _px(d: dict) -> str:
+    return " / ".join(f"{v:.3f}" for v in d.values())
+
+
+def render(results: dict) -> str:
+    lines = [HEADER]
+    lines.append("## Open loop, noise-free images (targets: drift <= 1e-6 rad, error <= 1 px)\n")
+    lines.append(
+        "| row | samples | drift max [rad] | drift final [rad] | final error cam1 / cam2 [px] "
+        "| peak torque / limit | tracking max [rad] | status |"
+    )
+    lines.append("|---|---:|---:|---:|---:|---:|---:|---|")
+    for n, f in ROWS:
+        r = results[f"{n}/{f}"]
+        o, k = r["open"], r["kinematic"]
+        lines.append(
+            f"| {n}, {f} | {k['plan_samples']} | {_e(o['attitude_drift_max_rad'])} "
+            f"| {_e(o['attitude_drift_final_rad'])} | {_px(o['final_error_px'])} "
+            f"| {o['peak_torque_ratio']:.3f} | {_e(o['tracking_error_max_rad'])} | {o['status']} |"
+        )
+    lines.append("\n## Where the drift comes from\n")
+    lines.append(DRIFT_TEXT)
+    lines.append(
+        "| row | mujoco (torques) [rad] | kinematic, Hermite reference [rad] "
+        "| held rates (verify's model) [rad] |"
+    )
+    lines.append("|---|---:|---:|---:|")
+    for n, f in ROWS:
+        r = results[f"{n}/{f}"]
+        lines.append(
+            f"| {n}, {f} | {_e(r['open']['attitude_drift_max_rad'])} "
+            f"| {_e(r['kinematic']['attitude_drift_max_rad'])} "
+            f"| {_e(r['kinematic']['held_rates_drift_rad'])} |"
+        )
+    lines.append("\n## 0.5 px measurement noise, open and closed loop\n")
+    lines.append(
+        "| row | loop | drift max [rad] | drift final [rad] | final error [px] "
+        "| noise-free [px] | peak torque / limit | status |"
+    )
+    lines.append("|---|---|---:|---:|---:|---:|---:|---|")
+    for n, f in ROWS:
+        r = results[f"{n}/{f}"]
+        for loop, key in (("open", "open_noise"), ("closed", "closed_noise")):
+            a = r.get(key)
+            if a is None:
+                lines.append(f"| {n}, {f} | {loop} | not flown yet | | | | | |")
+                continue
+            clean = a.get("final_error_noise_free_px")
+            if clean is None and loop == "open":  # open loop, noise leaves the motion alone
+                clean = r["open"]["final_error_px"]
+            lines.append(
+                f"| {n}, {f} | {loop} | {_e(a['attitude_drift_max_rad'])} "
+                f"| {_e(a['attitude_drift_final_rad'])} | {_px(a['final_error_px'])} "
+                f"| {_px(clean) if clean else 'n/a'} | {a['peak_torque_ratio']:.3f} "
+                f"| {a['status']} |"
+            )
+    lines.append(FOOTER)
+    return "\n".join(lines) + "\n"
+
+
+HEADER = (ROOT / "tools" / "execution_doc.md.in").read_text()
+DRIFT_TEXT = """\
+The three columns fly the same plan three ways: MuJoCo under joint torques; the Hermite joint
+reference tracked perfectly (`--engine kinematic`); the plan's joint rates held over each
+interval (the model of `verify`, `reactionless.execute`). The torque-controlled flight drifts as
+much as its reference does, to three digits: tracking errors of a few microradians do not
+matter and the momentum stays zero (about 1e-14). **The drift is the planned joint motion's**:
+the plan's nodes come from the Euler step of the law, so the motion is reactionless at the nodes
+only; between them the Hermite curve (like the held rates) turns the base. Where a row exceeds
+1e-6 rad open loop, a plan whose nodes are states of a continuous reactionless motion (issue 11,
+item 1: 4th-order integration of the law) is the remedy, not the controller.
+"""
+FOOTER = """
+With noise, `final error` is what the noisy measurement reports at the last image (the noise is
+0.5 px per feature, about 0.87 px per camera for three features); `noise-free` is the same last
+image measured without the noise (open loop the noise does not change the motion, so it is the
+noise-free flight's). Closed-loop rows marked "not flown yet" need
+`python tools/make_execution_doc.py --flights closed_noise` (the closed loop changed after the
+first run: corrections added to the Hermite reference turned the base by up to 8.6e-4 rad on the
+10-feature rows; the law now flies the planned feature trajectory at every control step).
+"""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--from-results", action="store_true", help="only rewrite the doc")
+    ap.add_argument(
+        "--flights",
+        nargs="+",
+        choices=list(FLIGHTS),
+        default=list(FLIGHTS),
+        help="fly only these (the others are kept from the results file)",
+    )
+    ap.add_argument("--results", type=Path, default=RESULTS, help="results JSON to update")
+    args = ap.parse_args()
+    results_path = args.results
+    old = json.loads(results_path.read_text()) if results_path.exists() else {}
+    if args.from_results:
+        results = old
+    else:
+        results = run(args.workers, args.flights, old if args.flights != list(FLIGHTS) else {})
+        results_path.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+    needed = ("kinematic", "open")
+    if all(all(k in results.get(f"{n}/{f}", {}) for k in needed) for n, f in ROWS):
+        DOC.write_text(render(results))
+        print(f"wrote {DOC}")
+    if not args.from_results:
+        print(f"wrote {results_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
