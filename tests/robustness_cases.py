@@ -344,7 +344,8 @@ CASES: list[Case] = [
         "robot-unknown-builtin",
         S,
         '`builtin = "table1"` → `builtin = "tabel1"`',
-        E + "bad.toml: robot.builtin: expected one of table1, physical, table1-dh, got 'tabel1'; did you "
+        E + "bad.toml: robot.builtin: expected one of table1, physical, table1-dh, got "
+        "'tabel1'; did you "
         "mean 'table1'?",
         scenario_edit(('builtin = "table1"', 'builtin = "tabel1"')),
     ),

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from reactionless.execution.run import ExecutionResult
-from reactionless.figures import _save, plt
+from reactionless.figures import plt, save
 
 __all__ = ["draw_execution_figures"]
 
@@ -26,7 +26,7 @@ def draw_execution_figures(result: ExecutionResult, out_dir: str | Path) -> list
     ax.set_ylabel("base attitude drift [rad]")
     ax.set_title(f"{result.options.engine}: base rotation from the start")
     fig.tight_layout()
-    paths.append(_save(fig, out / "exec_attitude.png"))
+    paths.append(save(fig, out / "exec_attitude.png"))
 
     fig, ax = plt.subplots(figsize=(7, 3.8))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -37,7 +37,7 @@ def draw_execution_figures(result: ExecutionResult, out_dir: str | Path) -> list
     ax.set_ylabel("torque / effort limit [-]")
     ax.set_title("joint torques (one line per joint)")
     fig.tight_layout()
-    paths.append(_save(fig, out / "exec_torques.png"))
+    paths.append(save(fig, out / "exec_torques.png"))
 
     ncam = len(result.camera_names)
     per = result.measured_features.shape[1] // ncam
@@ -56,5 +56,5 @@ def draw_execution_figures(result: ExecutionResult, out_dir: str | Path) -> list
         ax.set_title(f"{result.camera_names[k]}: centroid")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    paths.append(_save(fig, out / "exec_image.png"))
+    paths.append(save(fig, out / "exec_image.png"))
     return paths
