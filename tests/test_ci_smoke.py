@@ -21,7 +21,7 @@ def _smoke_section() -> str:
 
 FAKE = """#!/usr/bin/env bash
 case "$1" in
-  plan) [ "{plan_rc}" = 0 ] && [ "{writes}" = 1 ] && echo plan > plan.npz; exit {plan_rc} ;;
+  plan) [ "{writes}" = 1 ] && echo plan > plan.npz; exit {plan_rc} ;;
   verify) exit {verify_rc} ;;
   *) echo "usage: reactionless {{robot,plan,verify}}"; exit 0 ;;
 esac

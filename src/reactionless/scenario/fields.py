@@ -7,7 +7,9 @@ all messages have one form: ``<file>: <key>: <what was expected>, got <what was 
 from __future__ import annotations
 
 import difflib
+import json
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -140,6 +142,13 @@ def show(v: Any) -> str:
     return kind
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
 def join(a: str, b: Any) -> str:
-    """``a.b``, or ``b`` at the top level."""
-    return f"{a}.{b}" if a else str(b)
+    """``a.b``, or ``b`` at the top level; a key that is not a bare TOML key (empty, spaces,
+    line breaks, ...) is quoted as TOML would quote it, so an error stays one line."""
+    b = str(b)
+    if not _BARE_KEY.fullmatch(b):
+        b = json.dumps(b)
+    return f"{a}.{b}" if a else b
