@@ -355,16 +355,38 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
         )
     )
 
-    fig, ax = plt.subplots(figsize=(6, 4.4), layout="constrained")
     mu = a["mu"] if "mu" in a else np.array([system.evaluate(qi).mu for qi in Q])
-    ax.plot(t, mu, label="mu along the plan")
-    mu_min = plan.meta.get("planner", {}).get("mu_min", 0.0)
-    if mu_min:
-        ax.axhline(mu_min, ls="--", color="r", label=f"mu_min = {mu_min:.3g}")
+    written.append(_fig7b(plan, t, mu, out))
+    written += _fig_tree(plan, mounts, slices, out)
+    return written
+
+
+def _fig7b(plan: PlanFile, t: np.ndarray, mu: np.ndarray, out: Path) -> Path:
+    """mu [(kg m^2)^3] along the plan (log scale), the bound mu_min the planner held drawn and
+    labelled, the minimum marked with its margin over the bound."""
+    fig, ax = plt.subplots(figsize=(6, 4.4), layout="constrained")
+    ax.plot(t, mu, color="tab:blue", lw=2, label="mu along the plan")
+    k = int(np.argmin(mu))
+    mu_min = float(plan.meta.get("planner", {}).get("mu_min", 0.0) or 0.0)
+    what = f"minimum {mu[k]:.3g} at t = {t[k]:.2f} s"
+    if mu_min > 0:
+        what += f" ({mu[k] / mu_min:.2f} x mu_min)"
+        ax.axhline(mu_min, ls="--", color="tab:red", lw=1.2, label=f"bound mu_min = {mu_min:.3g}")
+        ax.annotate(
+            "mu_min (the planner's bound)",
+            (t[0], mu_min),
+            xytext=(0, 4),
+            textcoords="offset points",
+            color="tab:red",
+            fontsize=8,
+        )
+    else:
+        what += " (no bound: mu_min = 0)"
+    ax.plot(t[k], mu[k], "v", color="k", ms=9, zorder=4, label=what)
+    if np.all(mu > 0):
+        ax.set_yscale("log")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("singularity index mu [(kg m^2)^3]")
     ax.set_title(plan_title(plan, "Singularity index along the path (Fig. 7b)"))
-    _legend_below(ax, ncol=2)
-    written.append(save(fig, out / "fig7b_mu.png"))
-    written += _fig_tree(plan, mounts, slices, out)
-    return written
+    _legend_below(ax, ncol=1)
+    return save(fig, out / "fig7b_mu.png")

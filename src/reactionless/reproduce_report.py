@@ -46,6 +46,10 @@ class Rows:
                 out.append((r.scenario, r.features))
         return out
 
+    def profile_of(self, row: RunRow) -> dict[str, Any] | None:
+        """The stored profile of one run, or None."""
+        return self._profile(row.run_key)
+
     def profile(self, experiment: str, scenario: str | None = None) -> dict[str, Any] | None:
         """The stored profile of the experiment's first run (of ``scenario``) that has one."""
         for r in self.of(experiment, scenario):

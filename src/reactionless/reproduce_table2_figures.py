@@ -11,6 +11,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from reactionless.figures_campaign import (  # noqa: E402
+    direction_pair,
+    feature_velocity_panel,
+    joint_rate_norm_panel,
+    joint_velocity_panel,
+    mu_panel,
+    singularity_pair,
+)
 from reactionless.planfile import atomic_write_bytes  # noqa: E402
 from reactionless.reproduce_report import Rows  # noqa: E402
 
@@ -26,57 +34,33 @@ def _save(fig, path: Path) -> Path:
 
 
 def fig5(rows: Rows, out: Path) -> list[Path]:
-    """Joint and feature velocities of the first arm and camera, with / without the criterion."""
-    pairs = rows.pairs("table")
-    if not pairs:
-        return []
-    first = pairs[0][0]
-    w, o = rows.profile("table", first), rows.profile("no_direction", first)
-    if not (w and o):
+    """Joint and feature velocities of the first arm and camera, with / without the criterion
+    (the panels of :mod:`reactionless.figures_campaign`)."""
+    ab = direction_pair(rows)
+    if ab is None:
         return []
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex="col")
-    for col, (p, label) in enumerate(((w, "with D.C."), (o, "without D.C."))):
-        t = np.array(p["time"])
-        arm = p["arm_joints"][0]
-        cam = p["cameras"][0]
-        k = len(p["desired"]) // len(p["cameras"])
-        jv = np.array(p["joint_velocities"])[:, arm]
-        fv = np.array(p["feature_velocities"])[:, : min(3, k)]
-        axes[0, col].plot(t, jv)
-        axes[0, col].set_title(f"({'ab'[col]}) joint velocities, arm of {cam}, {label}")
-        axes[0, col].set_ylabel("rad/s")
-        axes[1, col].plot(t, fv)
-        axes[1, col].set_title(f"({'cd'[col]}) feature velocities, {cam}, {label}")
-        axes[1, col].set_ylabel("px/s (area scaled)")
-        axes[1, col].set_xlabel("time [s]")
-    fig.suptitle(f"Effect of the direction criterion (Fig. 5), {first}, first seed")
+    for col, (side, label) in enumerate(((ab[0], "with D.C."), (ab[1], "without D.C."))):
+        joint_velocity_panel(axes[0, col], side, f"({'ab'[col]}) {label}")
+        feature_velocity_panel(axes[1, col], side, f"({'cd'[col]}) {label}")
+    r = ab[1][0]
+    fig.suptitle(f"Effect of the direction criterion (Fig. 5), {r.scenario}, seed {r.seed}")
     fig.tight_layout()
     return [_save(fig, out / "fig5_direction_ablation.png")]
 
 
 def fig7(rows: Rows, out: Path) -> list[Path]:
     """Joint-rate norm and singularity index with and without the bound."""
-    on, off = rows.profile("singularity_on"), rows.profile("singularity_off")
-    pairs = rows.pairs("singularity_on")
-    if not (on and off and pairs):
+    ab = singularity_pair(rows)
+    if ab is None:
         return []
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for p, label, c in ((off, "without bound", "tab:red"), (on, "with mu >= 1e5", "tab:blue")):
-        t = np.array(p["time"])
-        axes[0].plot(
-            t, np.linalg.norm(np.array(p["joint_velocities"]), axis=1), color=c, label=label
-        )
-        axes[1].plot(t, p["mu"], color=c, label=label)
-    axes[1].axhline(1e5, ls="--", color="k", lw=0.8)
-    axes[0].set_title("(a) norm of joint velocity")
-    axes[0].set_ylabel("|theta_dot| [rad/s]")
-    axes[1].set_title("(b) singularity index mu")
-    axes[1].set_ylabel("mu [(kg m^2)^3]")
-    axes[1].set_yscale("log")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
+    joint_rate_norm_panel(axes[0], ab)
+    mu_panel(axes[1], ab)
     for ax in axes:
-        ax.set_xlabel("time [s]")
-        ax.legend(fontsize=8)
-    fig.suptitle(f"Singularity avoidance (Fig. 7), {pairs[0][0]}, first seed")
+        ax.legend(fontsize=7)
+    r = ab[1][0]
+    fig.suptitle(f"Singularity avoidance (Fig. 7), {r.scenario}, seed {r.seed}")
     fig.tight_layout()
     return [_save(fig, out / "fig7_singularity.png")]
 
