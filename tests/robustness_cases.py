@@ -238,8 +238,50 @@ def execute_plan_file(*extra: str):
     return setup
 
 
+def animate_setup(*extra: str, plan_change: Callable[[dict], None] | None = None):
+    """A setup running ``animate`` on the valid plan (``plan_change`` edits its meta first)
+    with ``extra`` options."""
+
+    def setup(folder: Path, plan: Path) -> list[str]:
+        if plan_change is None:
+            (folder / PLAN).write_bytes(plan.read_bytes())
+        else:
+            arrays = _load(plan)
+            meta = json.loads(str(arrays["meta"]))
+            plan_change(meta)
+            arrays["meta"] = np.array(json.dumps(meta))
+            np.savez_compressed(folder / PLAN, **arrays)
+        return ["animate", PLAN, "--out", "page.html", *extra]
+
+    return setup
+
+
+def animate_execution(meta: dict, *keys: str):
+    """A setup running ``animate exec.npz``: an execution file with ``meta`` and only the
+    arrays ``keys`` (from the valid plan's first samples)."""
+
+    def setup(folder: Path, plan: Path) -> list[str]:
+        (folder / PLAN).write_bytes(plan.read_bytes())
+        a = _load(plan)
+        have = {"time": a["time"], "base_position": a["base_position"]}
+        have.update(base_quaternion=a["base_quaternion"], joint_positions=a["joint_positions"])
+        meta_all = {"format": "reactionless-execution", **meta}
+        arrays = {k: have[k] for k in keys}
+        np.savez_compressed(folder / "exec.npz", meta=np.array(json.dumps(meta_all)), **arrays)
+        return ["animate", "exec.npz", "--out", "page.html"]
+
+    return setup
+
+
+def _mesh_visual(meta: dict) -> None:
+    meta["urdf"] = meta["urdf"].replace(
+        '<box size="0.5 0.5 0.5"/>', '<mesh filename="package://robot/meshes/base.stl"/>', 1
+    )
+
+
 S, U, O, C, P = "Scenario file", "Robot (URDF)", "Planner options", "Command line", "Plan files"
 E = "reactionless: error: "
+A = "Animation (`reactionless animate`)"
 
 CASES: list[Case] = [
     # scenario file: reading and syntax
@@ -1097,8 +1139,7 @@ CASES: list[Case] = [
         "execute-not-physical",
         P,
         "`execute` on a plan of the Table I robot (massless link 7, impossible inertias)",
-        E
-        + "the robot's inertias are not physical (link arm1_link1: inertia not positive "
+        E + "the robot's inertias are not physical (link arm1_link1: inertia not positive "
         "definite, and 11 more); a dynamic execution needs a physical robot: plan on the "
         "built-in 'physical' variant (e.g. --scenario symmetric-physical, or [robot] builtin "
         '= "physical")',
@@ -1112,5 +1153,64 @@ CASES: list[Case] = [
         E + "--camera-rate must be a positive number [Hz]",
         execute_plan_file("--camera-rate", "0"),
         needs_plan=True,
+    ),
+    Case(
+        "animate-video-suffix",
+        A,
+        "`animate plan.npz --video plan.avi` (neither .mp4 nor .gif)",
+        E + "--video 'plan.avi': choose a .mp4 or .gif file",
+        animate_setup("--video", "plan.avi"),
+        needs_plan=True,
+    ),
+    Case(
+        "animate-plan-not-found",
+        A,
+        "`animate missing.npz` (no such file)",
+        E + "missing.npz: no such plan file",
+        args_only("animate", "missing.npz"),
+    ),
+    Case(
+        "animate-execution-missing-key",
+        A,
+        "`animate exec.npz`, an execution file without its `joint_positions` array",
+        E + "exec.npz: execution file lacks joint_positions",
+        animate_execution({"plan_file": PLAN}, "time", "base_position", "base_quaternion"),
+        needs_plan=True,
+    ),
+    Case(
+        "animate-execution-plan-not-found",
+        A,
+        "`animate exec.npz` whose `meta.plan_file` names a plan that is not there",
+        E + "exec.npz: its plan file 'gone.npz' is not found; give it with --plan",
+        animate_execution(
+            {"plan_file": "gone.npz"}, "time", "base_position", "base_quaternion", "joint_positions"
+        ),
+        needs_plan=True,
+    ),
+    Case(
+        "animate-mesh-not-found",
+        A,
+        '`animate plan.npz` whose URDF has a `<mesh filename="package://robot/meshes/base.stl">`'
+        " that no `--mesh-dir` holds",
+        E + "URDF mesh 'package://robot/meshes/base.stl' not found (looked in .); give its "
+        "folder with --mesh-dir",
+        animate_setup(plan_change=_mesh_visual),
+        needs_plan=True,
+    ),
+    Case(
+        "figures-nothing",
+        C,
+        "`figures` with neither a plan file nor `--campaign`",
+        E + "figures: give a plan file or --campaign RUNS.csv (one of them)",
+        args_only("figures"),
+    ),
+    Case(
+        "figures-campaign-no-pair",
+        C,
+        "`figures --campaign runs.csv` on rows without an ablation pair with stored profiles",
+        E + "runs.csv: no ablation pair with stored profiles (runs of one scenario and seed with "
+        "and without direction_criterion, or with mu_min > 0 and mu_min = 0, in experiments "
+        "with profiles = true)",
+        args_only("figures", "--campaign", "runs.csv", files={"runs.csv": "run_key,experiment\n"}),
     ),
 ]

@@ -138,7 +138,10 @@ def _resolve(filename: str, mesh_dirs: list[Path]) -> Path:
             c = d.joinpath(*parts[k:])
             if c.exists():
                 return c
-    raise MeshError(f"mesh {filename!r} not found in {[str(d) for d in mesh_dirs] or 'any dir'}")
+    where = ", ".join(str(d) for d in mesh_dirs) or "no folder"
+    raise MeshError(
+        f"URDF mesh {filename!r} not found (looked in {where}); give its folder with --mesh-dir"
+    )
 
 
 def urdf_visuals(urdf_text: str, mesh_dirs=()) -> list[dict[str, Any]]:
