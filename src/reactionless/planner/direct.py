@@ -78,7 +78,9 @@ class DirectServo:
         violation = None
         k = 0
         if cause0:
-            outcome = Outcome("failure", f"invalid start: {self.constraints.describe(st, cause0)}")
+            outcome = Outcome(
+                "failure", f"invalid start: {self.constraints.describe(st, cause0)}"
+            )
         while outcome is None:
             err = S * (st.features - s_d)
             td = vs[-1][6:]

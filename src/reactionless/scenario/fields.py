@@ -119,7 +119,9 @@ class Fields:
 
     def string(self, v: Any, key: str, empty: bool = False) -> str:
         if not isinstance(v, str) or (not v and not empty):
-            raise self.fail(key, f"expected a{'' if empty else ' non-empty'} string, got {show(v)}")
+            raise self.fail(
+                key, f"expected a{'' if empty else ' non-empty'} string, got {show(v)}"
+            )
         return v
 
 
