@@ -135,3 +135,17 @@ def test_tree_figure_draws_every_edge(success_plan, success_figs):
         ax = kept[f"tree_camera{k}.png"].axes[0]
         (lc,) = [c for c in ax.collections if isinstance(c, LineCollection)]
         assert len(lc.get_segments()) == int((parent >= 0).sum())
+
+
+def test_fig7b_draws_the_bound_and_marks_the_minimum(success_plan, success_figs):
+    ax = success_figs["fig7b_mu.png"].axes[0]
+    mu = success_plan.arrays["mu"]
+    mu_min = success_plan.meta["planner"]["mu_min"]
+    assert mu_min > 0
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    bound = lines[f"bound mu_min = {mu_min:.3g}"]
+    assert np.allclose(bound.get_ydata(), mu_min)
+    (marker,) = [ln for k, ln in lines.items() if k.startswith("minimum")]
+    assert marker.get_ydata()[0] == mu.min()
+    assert f"({mu.min() / mu_min:.2f} x mu_min)" in marker.get_label()
+    assert ax.get_yscale() == "log"
