@@ -65,9 +65,7 @@ def test_direction_pair_is_the_same_run_with_and_without_the_criterion():
 
 
 def test_a_pair_needs_both_profiles_stored():
-    rs = rows_of(
-        row("off", "no_dc", dc=False), row("on", "base"), profiles={"off": profile(1, 0)}
-    )
+    rs = rows_of(row("off", "no_dc", dc=False), row("on", "base"), profiles={"off": profile(1, 0)})
     assert fc.direction_pair(rs) is None
     assert fc.singularity_pair(rs) is None  # no run with mu_min = 0
 

@@ -120,9 +120,9 @@ def feature_velocity_panel(ax, side: Side, what: str) -> None:
     t = np.array(p["time"])
     fv = np.array(p["feature_velocities"])
     lo, hi = p["camera_slices"][0]
-    names = ["x_g", "y_g", "a_n", "alpha"]
+    names = p.get("feature_names") or [f"feature {n + 1}" for n in range(fv.shape[1])]
     for n in range(lo, hi):
-        ax.plot(t, fv[:, n], label=names[n - lo] if n - lo < len(names) else f"s_{n - lo}")
+        ax.plot(t, fv[:, n], label=names[n])
     ax.set_title(f"feature velocities, {p['cameras'][0]}, {what}{_status(r)}", fontsize=9)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("feature velocity [px/s] (area scaled)")

@@ -33,6 +33,7 @@ from reactionless.campaign import (
     read_rows,
     run_campaign,
 )
+from reactionless.campaign.store import profiles_dir
 from reactionless.errors import OptionsError
 from reactionless.reproduce_report import ReportContext, Rows, Section, summarize, write_outputs
 
@@ -255,7 +256,8 @@ def write_report(
     written = write_outputs(
         s.title, s.intro(ctx), s.sections, rs, summary, out, ctx, report, draw=draw
     )
-    return summary, [out / RESULTS, *written]
+    profiles = profiles_dir(out / RESULTS)
+    return summary, [out / RESULTS, *([profiles] if profiles.is_dir() else []), *written]
 
 
 def _seed_count(rows: Sequence[RunRow]) -> int:

@@ -244,6 +244,7 @@ def _profile(result, sc) -> dict[str, Any]:
         "image": [[m.camera.width, m.camera.height] for m in sc.mounts],
         "cameras": [m.name for m in sc.mounts],
         "camera_slices": [[sl.start, sl.stop] for sl in system.camera_slices()],
+        "feature_names": list(system.feature_names),
         "arm_joints": [a.tolist() for a in sc.robot.arm_joints],
         "outcome": f"{result.outcome.status}: {result.outcome.reason}",
     }

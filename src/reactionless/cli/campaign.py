@@ -72,7 +72,11 @@ def run(args: argparse.Namespace) -> int:
         finally:
             if bar is not None:
                 bar.close()
+    from reactionless.campaign.store import profiles_dir
+
     written = [Path(out)]
+    if any(r.profile for r in spec.runs) and profiles_dir(out).is_dir():
+        written.append(profiles_dir(out))  # the stored profiles (figures --campaign)
     if args.parquet:
         from reactionless.campaign import to_parquet
 

@@ -210,6 +210,6 @@ def print_summary(summary: dict, result, scenario, seed: int, nfeat: int) -> Non
         "rejections                  "
         + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in st.rejections.items()),
         f"min mu on path              {st.min_mu:.4g} (kg m^2)^3",
-        f"plan file                   {summary['plan_file']}",
+        f"plan file                   wrote {summary['plan_file']}",
     ]
     print("\n".join(lines))
