@@ -138,3 +138,17 @@ def test_reproduce_composites_use_the_same_pairs(results, tmp_path, monkeypatch)
     assert [p.name for p in fig5(rs, tmp_path)] == ["fig5_direction_ablation.png"]
     assert [r.run_key for r in drawn] == ["on", "off_dc"]
     assert [p.name for p in fig7(rs, tmp_path)] == ["fig7_singularity.png"]
+
+
+def test_campaign_names_the_results_and_profiles_it_wrote(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        'name = "s"\nseeds = [0]\nscenarios = [{ name = "symmetric", features = 6 }]\n'
+        "options = { max_iterations = 5 }\nprofiles = true\n"
+    )
+    out = tmp_path / "runs.csv"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert f"wrote {out}" in lines and f"wrote {tmp_path / 'runs.profiles'}" in lines
+    profile = fc.read_profile(out, fc.read_rows(out)[0].run_key)
+    assert profile["feature_names"][:3] == ["cam1.xg", "cam1.yg", "cam1.a"]
