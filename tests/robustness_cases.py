@@ -751,6 +751,29 @@ CASES: list[Case] = [
         scenario_edit(("re:^\\[planner\\].*$", "[planner]\ndt = -0.1")),
     ),
     Case(
+        "option-integrator",
+        O,
+        '`integrator = "rk45"` under `[planner]`',
+        E + 'bad.toml: planner.integrator: expected "rk4" or "euler", got a string \'rk45\'',
+        scenario_edit(("re:^\\[planner\\].*$", '[planner]\nintegrator = "rk45"')),
+    ),
+    Case(
+        "option-rate-limit",
+        O,
+        "`joint_velocity_limit = -1.0` under `[planner]`",
+        E + "bad.toml: planner.joint_velocity_limit: expected a number > 0 [rad/s], a list of "
+        "them (one per joint), or none, got a number (-1.0)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\njoint_velocity_limit = -1.0")),
+    ),
+    Case(
+        "option-rate-limit-length",
+        O,
+        "`joint_velocity_limit = [1.0, 2.0]` under `[planner]` (not one per joint)",
+        E + "bad.toml: planner.joint_velocity_limit: expected one number or 14 (one per joint), "
+        "got a list of 2",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\njoint_velocity_limit = [1.0, 2.0]")),
+    ),
+    Case(
         "option-alpha-zero",
         O,
         "`alpha_deg = 0` under `[planner]` (alpha outside (0, 180] deg)",
@@ -1037,10 +1060,18 @@ CASES: list[Case] = [
     Case(
         "plan-version",
         P,
-        "`meta.version` = 2",
-        E + "plan.npz: unsupported plan format version 2 (written by a newer reactionless); "
-        "this reads 1",
-        meta_variant(lambda m: _set(m, "version", 2)),
+        "`meta.version` = 3",
+        E + "plan.npz: unsupported plan format version 3 (written by a newer reactionless); "
+        "this reads 1, 2",
+        meta_variant(lambda m: _set(m, "version", 3)),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-v2-no-end-rates",
+        P,
+        "`joint_velocities_end` deleted from a version-2 file",
+        E + "plan.npz: missing array 'joint_velocities_end'",
+        plan_variant(lambda a: _delete(a, "joint_velocities_end")),
         needs_plan=True,
     ),
     Case(

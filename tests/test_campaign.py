@@ -32,6 +32,7 @@ from reactionless.campaign import (
 )
 from reactionless.cli import main
 from reactionless.errors import CampaignError, ReactionlessError
+from reactionless.planner import REJECTION_CAUSES
 from reactionless.scenario import scenario_text
 
 TINY = """
@@ -258,13 +259,7 @@ def test_a_solved_run_is_verified_and_its_row_survives_the_csv(tmp_path):
         assert c.final_feature_error_px < c.feature_error_px_at_radius <= 1.0  # the radius
         assert c.final_joint_velocity_norm < c.joint_velocity_norm_at_radius
         assert c.executed_final_feature_error_px == pytest.approx(c.final_feature_error_px, abs=0.1)
-    assert dict(row.rejections).keys() == {
-        "joint_limit",
-        "singularity",
-        "field_of_view",
-        "numerical",
-        "no_parent",
-    }
+    assert dict(row.rejections).keys() == set(REJECTION_CAUSES)
     # the typed row, written and read back, is the same row
     out = tmp_path / "r.csv"
     store = ResultsFile(out, columns(["cam1", "cam2"]))

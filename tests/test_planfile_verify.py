@@ -33,7 +33,7 @@ def test_round_trip_keeps_every_array_and_meta(planned):
         assert k in plan.arrays
     for k in META_KEYS:
         assert k in plan.meta
-    assert plan.meta["format"] == "reactionless-plan" and plan.meta["version"] == 1
+    assert plan.meta["format"] == "reactionless-plan" and plan.meta["version"] == 2
     assert plan.meta["joint_names"] == list(sc.robot.joint_names)
     assert plan.meta["feature_names"] == list(res.feature_names)
     assert np.array_equal(plan.configurations(), res.trajectory.q)

@@ -115,7 +115,7 @@ def test_substeps_reduce_the_executed_drift():
     sc = load_scenario("extremely-unsymmetric")
     drifts = []
     for n in (1, 4):
-        opts = replace(sc.options, substeps=n, max_iterations=400, settle=False)
+        opts = replace(sc.options, substeps=n, max_iterations=400, settle=False, integrator="euler")
         res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
         tr = res.trajectory
         ex = simulate_execution(sc.robot, tr.q[0], tr.joint_velocities, tr.dt, substeps=2)

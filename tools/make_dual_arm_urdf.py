@@ -44,6 +44,8 @@ LINK_INERTIA = (
 )
 #: The variants this script writes, one URDF each: ``dual_arm_<variant>.urdf``.
 VARIANTS = ("table1", "physical", "table1-dh")
+# Joint rate limit [rad/s] of every joint (Table I gives none; docs/model.md says why 2 rad/s).
+JOINT_VELOCITY_LIMIT = 2.0
 # Alternating roll/pitch pattern along the chain: roll about the link axis z, pitch about y.
 AXES = ("z", "y", "z", "y", "z", "y", "z")
 AXIS_VEC = {"z": "0 0 1", "y": "0 1 0"}
@@ -157,7 +159,7 @@ def make_urdf(variant: str) -> str:
                 f'    <origin xyz="{xyz}" rpy="{rpy}"/>\n'
                 f'    <axis xyz="{AXIS_VEC[AXES[i]]}"/>\n'
                 '    <limit lower="-3.141592653589793" upper="3.141592653589793" '
-                'effort="100" velocity="1"/>\n'
+                f'effort="100" velocity="{_fmt(JOINT_VELOCITY_LIMIT)}"/>\n'
                 "  </joint>\n"
             )
             mass = LINK_MASS[i]
@@ -202,9 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     bad = 0
     if args.check:
-        stale = sorted(
-            p.name for p in DATA.glob("dual_arm_*.urdf") if p.stem[9:] not in VARIANTS
-        )
+        stale = sorted(p.name for p in DATA.glob("dual_arm_*.urdf") if p.stem[9:] not in VARIANTS)
         if stale:
             print(f"{DATA} holds URDFs this script does not write: {', '.join(stale)}")
             bad = 1

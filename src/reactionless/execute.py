@@ -1,19 +1,30 @@
 """Executed motion: what the robot does between the nodes (issue: executed base reaction).
 
-A plan holds each sample's joint rates over its interval (zero-order hold). The base is not
-commanded: it follows from momentum conservation, ``v_b(t) = -H_b(q(t))^{-1} H_bm(q(t))
-theta_dot``, continuously. The planner makes the base angular velocity zero at the start of each
-interval only, so during the interval the base turns a little. :func:`simulate_execution`
-integrates the free-floating motion and reports the executed attitude drift and final
-configuration.
+Two joint motions between the samples (docs/plan-file.md):
 
-Integrator: with constant joint rates the joint angles are exactly linear in time, and the
-base-frame twist ``v_b(t) = base_map(theta(t)) theta_dot`` depends on the joint angles only (the
-mass matrix of a free-flyer in base coordinates does not depend on the base pose). The base pose
-``g`` obeys ``g' = g v_b(t)^`` on SE(3), integrated with the fourth-order commutator-free Magnus
-method: ``g <- g exp(h (a A1 + b A2)) exp(h (b A1 + a A2))`` with ``A1, A2`` the twists at the
-two Gauss points of each substep, ``a, b = 1/4 +- sqrt(3)/6``. The tests check fourth-order
-convergence and that the centre of mass stays put.
+* held rates (Euler plans, every version-1 file): each sample's joint rates are held over its
+  interval, the joint angles are linear in time. The planner makes the base angular velocity
+  zero at the start of each interval only, so during the interval the base turns a little.
+* cubic Hermite (version-2 RK4 plans): on ``[t_{i-1}, t_i]`` the joint angles are the cubic
+  Hermite through ``theta_{i-1}``, ``theta_i`` with the rates ``joint_velocities[i]`` at the
+  start and ``joint_velocities_end[i]`` at the end, ``tau = (t - t_{i-1}) / dt``::
+
+      theta(t) = h00 theta_{i-1} + h10 dt r0 + h01 theta_i + h11 dt r1
+      h00 = 2 tau^3 - 3 tau^2 + 1, h10 = tau^3 - 2 tau^2 + tau,
+      h01 = -2 tau^3 + 3 tau^2,    h11 = tau^3 - tau^2
+
+  (``theta_dot`` its time derivative), fourth-order consistent with the planner's RK4 nodes.
+
+The base is not commanded: it follows from momentum conservation, ``v_b(t) = -H_b(q(t))^{-1}
+H_bm(q(t)) theta_dot``, continuously. :func:`simulate_execution` integrates the free-floating
+motion and reports the executed attitude drift and final configuration.
+
+Integrator: the base-frame twist ``v_b(t) = base_map(theta(t)) theta_dot`` depends on the joint
+angles only (the mass matrix of a free-flyer in base coordinates does not depend on the base
+pose). The base pose ``g`` obeys ``g' = g v_b(t)^`` on SE(3), integrated with the fourth-order
+commutator-free Magnus method: ``g <- g exp(h (a A1 + b A2)) exp(h (b A1 + a A2))`` with
+``A1, A2`` the twists at the two Gauss points of each substep, ``a, b = 1/4 +- sqrt(3)/6``.
+The tests check fourth-order convergence and that the centre of mass stays put.
 """
 
 from __future__ import annotations
@@ -25,7 +36,7 @@ import pinocchio as pin
 
 from reactionless.robot import FreeFloatingRobot
 
-__all__ = ["Execution", "simulate_execution", "attitude_angle"]
+__all__ = ["Execution", "simulate_execution", "attitude_angle", "hermite_point"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,12 +73,21 @@ def simulate_execution(
     joint_velocities: np.ndarray,
     dt: float,
     substeps: int = 8,
+    joint_positions: np.ndarray | None = None,
+    joint_velocities_end: np.ndarray | None = None,
 ) -> Execution:
-    """Integrate the free-floating robot under the plan's joint rates.
+    """Integrate the free-floating robot under the plan's joint motion.
 
-    ``joint_velocities`` (N, n): row ``i >= 1`` is held over ``(t_{i-1}, t_i]`` [rad/s] (row 0,
-    the start, is at rest); ``dt`` [s] the sample interval; ``substeps`` RK4 steps per interval.
+    ``joint_velocities`` (N, n): row ``i >= 1`` is the rate at the start of ``(t_{i-1}, t_i]``
+    [rad/s] (row 0, the start, is at rest); ``dt`` [s] the sample interval; ``substeps`` Magnus
+    steps per interval. Without ``joint_velocities_end`` the rates are held (joint angles linear
+    in time from ``q0``); with it (N, n), the rates at the end of each interval, and the sample
+    joint angles ``joint_positions`` (N, n), the joint angles are the cubic Hermite of the
+    module docstring.
     """
+    hermite = joint_velocities_end is not None
+    if hermite and joint_positions is None:
+        raise ValueError("a cubic-Hermite execution needs the sample joint angles")
     N = joint_velocities.shape[0]
     h = dt / substeps
     q = np.array(q0, dtype=float)
@@ -88,19 +108,47 @@ def simulate_execution(
 
     for i in range(1, N):
         td = joint_velocities[i]
-        if np.any(td != 0.0):
+        if hermite:
+            assert joint_positions is not None and joint_velocities_end is not None
+            th0, th1 = joint_positions[i - 1], joint_positions[i]
+            m0, m1 = dt * td, dt * joint_velocities_end[i]
+            if np.any(m0 != 0.0) or np.any(m1 != 0.0):
+                for k in range(substeps):
+                    A1 = twist(*hermite_point(th0, th1, m0, m1, dt, (k + c1) / substeps))
+                    A2 = twist(*hermite_point(th0, th1, m0, m1, dt, (k + c2) / substeps))
+                    g = _magnus(g, h, a, b, A1, A2)
+            theta = np.array(th1, dtype=float)
+        elif np.any(td != 0.0):
             for k in range(substeps):
                 th0 = theta + (k * h) * td
                 A1 = twist(th0 + (c1 * h) * td, td)
                 A2 = twist(th0 + (c2 * h) * td, td)
-                g = (
-                    g
-                    * pin.exp6(pin.Motion(h * (a * A1 + b * A2)))
-                    * pin.exp6(pin.Motion(h * (b * A1 + a * A2)))
-                )
+                g = _magnus(g, h, a, b, A1, A2)
             theta = theta + dt * td
         q = np.concatenate([pin.SE3ToXYZQUAT(g), theta])
         Q[i] = q
         com = max(com, float(np.linalg.norm(robot.center_of_mass(q) - c0)))
     drift = np.array([attitude_angle(Q[0], qi) for qi in Q])
     return Execution(Q, drift, com, substeps)
+
+
+def _magnus(g: pin.SE3, h: float, a: float, b: float, A1: np.ndarray, A2: np.ndarray) -> pin.SE3:
+    """One fourth-order commutator-free Magnus step of ``g' = g v_b^`` (twists at Gauss points)."""
+    return (
+        g
+        * pin.exp6(pin.Motion(h * (a * A1 + b * A2)))
+        * pin.exp6(pin.Motion(h * (b * A1 + a * A2)))
+    )
+
+
+def hermite_point(
+    th0: np.ndarray, th1: np.ndarray, m0: np.ndarray, m1: np.ndarray, dt: float, tau: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles [rad] and rates [rad/s] of the cubic Hermite at ``tau`` in [0, 1] of an
+    interval of ``dt`` [s]: ends ``th0``, ``th1``, end rates times ``dt`` ``m0``, ``m1``."""
+    t2, t3 = tau * tau, tau * tau * tau
+    theta = (2 * t3 - 3 * t2 + 1) * th0 + (t3 - 2 * t2 + tau) * m0 + (3 * t2 - 2 * t3) * th1
+    theta = theta + (t3 - t2) * m1
+    rate = ((6 * t2 - 6 * tau) * (th0 - th1) + (3 * t2 - 4 * tau + 1) * m0) / dt
+    rate = rate + ((3 * t2 - 2 * tau) * m1) / dt
+    return theta, rate

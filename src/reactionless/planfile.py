@@ -45,7 +45,11 @@ __all__ = [
 ]
 
 FORMAT = "reactionless-plan"
-VERSION = 1
+VERSION = 2
+#: Format versions this reader accepts (version 1: held joint rates only).
+READ_VERSIONS = (1, 2)
+#: Joint motion between samples (``meta.interpolation``; version-1 files: ``"hold"``).
+INTERPOLATIONS = ("hold", "cubic_hermite")
 ARRAY_KEYS = (
     "time",
     "base_position",
@@ -97,6 +101,7 @@ def plan_arrays(result: PlanResult) -> dict[str, np.ndarray]:
         "base_angular_velocity": ang,
         "joint_positions": tr.joint_positions,
         "joint_velocities": tr.joint_velocities,
+        "joint_velocities_end": tr.joint_velocities_end,
         "features": tr.features,
         "feature_velocities": tr.feature_velocities,
         "desired_features": result.desired_features,
@@ -200,7 +205,14 @@ def plan_meta(
         "outcome": {"status": result.outcome.status, "reason": result.outcome.reason},
         "stats": result.stats.to_dict() | {"path_nodes": len(result.trajectory)},
         "versions": versions(),
-        "velocity_hold": "row i holds over (t[i-1], t[i]] the velocity computed at row i-1",
+        "velocity_hold": (
+            "row i holds over (t[i-1], t[i]] the velocity computed at row i-1"
+            if options.integrator == "euler"
+            else "row i: joint_velocities at t[i-1]+ (computed at row i-1), joint_velocities_end"
+            " at t[i]- (computed at row i, same feature rate); cubic Hermite in between"
+        ),
+        "integrator": options.integrator,
+        "interpolation": "hold" if options.integrator == "euler" else "cubic_hermite",
         "settle_from": result.trajectory.settle_from,
         "arm_joints": [a.tolist() for a in robot.arm_joints],
     }
@@ -322,6 +334,18 @@ class PlanFile:
         q = np.concatenate([v["base_position"], v["base_quaternion"], v["joint_positions"]])
         return v | {"q": q.astype(float)}
 
+    @property
+    def interpolation(self) -> str:
+        """Joint motion between samples: ``"hold"`` (version 1, Euler plans) or
+        ``"cubic_hermite"`` (docs/plan-file.md)."""
+        return str(self.meta.get("interpolation", "hold"))
+
+    def joint_velocities_end(self) -> np.ndarray:
+        """(N, n) joint rates at the end of each interval [rad/s]: the stored array, or, in
+        version-1 files, the held rates themselves."""
+        a = self.arrays
+        return a.get("joint_velocities_end", a["joint_velocities"])
+
     def configurations(self) -> np.ndarray:
         """(N, nq) Pinocchio configurations."""
         a = self.arrays
@@ -433,10 +457,11 @@ def _read_meta(p: str, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
     version = meta.get("version")
     if not (isinstance(version, int) and not isinstance(version, bool)):
         raise PlanFileError(f"{p}: meta.version: expected an integer, got {version!r}")
-    if version != VERSION:
+    if version not in READ_VERSIONS:
         newer = " (written by a newer reactionless)" if version > VERSION else ""
+        reads = ", ".join(map(str, READ_VERSIONS))
         raise PlanFileError(
-            f"{p}: unsupported plan format version {version}{newer}; this reads {VERSION}"
+            f"{p}: unsupported plan format version {version}{newer}; this reads {reads}"
         )
     return meta
 
@@ -532,6 +557,11 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
         raise bad("arm_joints", f"lists of joint indices in [0, {n})")
     if "settle_from" in meta and not is_int(meta["settle_from"]):
         raise bad("settle_from", "an integer")
+    if meta["version"] >= 2:
+        if meta.get("integrator") not in ("rk4", "euler"):
+            raise bad("integrator", '"rk4" or "euler"')
+        if meta.get("interpolation") not in INTERPOLATIONS:
+            raise bad("interpolation", " or ".join(f'"{k}"' for k in INTERPOLATIONS))
     if meta.get("violation") is not None:
         _check_violation(meta["violation"], n, len(names), bad)
 
@@ -588,6 +618,10 @@ def _check_arrays(p: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -
         "feature_velocities": (N, m),
         "desired_features": (m,),
     }
+    if meta["version"] >= 2:
+        if "joint_velocities_end" not in arrays:
+            raise PlanFileError(f"{p}: missing array 'joint_velocities_end'")
+        shapes["joint_velocities_end"] = (N, n)
     if "mu" in arrays:
         shapes["mu"] = (N,)
     if "feature_scale" in arrays:
@@ -609,7 +643,7 @@ def _check_arrays(p: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -
                 f"{p}: array 'desired_corners_px' has shape {dc.shape}, expected "
                 f"({len(meta['cameras'])}, k, 2) floating point"
             )
-    for k in _FINITE:
+    for k in _FINITE + (("joint_velocities_end",) if meta["version"] >= 2 else ()):
         if not np.all(np.isfinite(arrays[k])):
             raise PlanFileError(f"{p}: array {k!r} has non-finite entries")
     norms = np.linalg.norm(arrays["base_quaternion"], axis=1)

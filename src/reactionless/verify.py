@@ -3,13 +3,22 @@
 Nothing the planner computed is trusted: the robot is rebuilt from the stored URDF, momentum and
 base rotation are recomputed with Pinocchio at every sample, the targets are re-projected
 through the camera poses, the singularity index is recomputed from each configuration and held
-to the plan's bound, and consecutive samples are re-integrated from their velocities. A plan
-whose outcome is not ``success`` does not pass, whatever its samples.
+to the plan's bound, and consecutive samples are re-integrated from their velocities
+(held-rate plans: ``q[i] = integrate(q[i-1], v[i] dt)``; cubic-Hermite plans: the documented
+RK4 step of the reactionless law from ``q[i-1]`` with the stored feature rate, and the stored
+end rates against the law at ``q[i]``).
+
+The executed motion is re-simulated from the file's own representation between samples
+(:mod:`reactionless.execute`): held rates for version-1 and Euler plans (limit
+``executed_attitude_drift``, 1e-4 rad), the cubic Hermite in the joint angles for version-2
+RK4 plans (limit ``executed_attitude_drift_hermite``, 1e-9 rad), the base from momentum
+conservation in both. A plan whose outcome is not ``success`` does not pass, whatever its
+samples.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -18,7 +27,10 @@ from reactionless.errors import PlanFileError, ReactionlessError
 from reactionless.execute import simulate_execution
 from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
 from reactionless.planfile import PlanFile
-from reactionless.servo import EyeInHandSystem, PinvPolicy, ReactionlessLaw
+from reactionless.planner.constraints import joint_rate_limits
+from reactionless.planner.extension import law_step
+from reactionless.planner.rrt import faded_climb
+from reactionless.servo import EyeInHandSystem, PinvPolicy, ReactionlessLaw, reactionless_velocity
 from reactionless.vision import feature_scale
 
 __all__ = ["Check", "Verdict", "verify_plan", "THRESHOLDS"]
@@ -36,11 +48,14 @@ THRESHOLDS = {
     "final_joint_velocity": 1e-3,  # [rad/s] per arm
     "time_consistency": 1e-12,  # [s]
     "executed_attitude_drift": 1e-4,  # [rad] when the robot executes the held joint rates
+    "executed_attitude_drift_hermite": 1e-9,  # [rad] executing a version-2 cubic-Hermite plan
     "executed_final_error": 1.0,  # [px] per camera, same
     "mu_consistency": 1e-6,  # |stored - recomputed mu| / max(recomputed mu, mu_min, 1e-300)
 }
 #: Magnus substeps per sample interval of the execution re-simulation (converged: see tests).
 EXECUTION_SUBSTEPS = 2
+#: Same for the cubic-Hermite representation of version-2 RK4 plans (finer: 1e-9 rad limit).
+EXECUTION_SUBSTEPS_HERMITE = 8
 
 
 @dataclass(frozen=True)
@@ -113,6 +128,8 @@ def _verify(
     w_rec = np.zeros((N, 3))
     twist_err = 0.0
     integ = 0.0
+    hermite = plan.interpolation == "cubic_hermite"
+    feats = system.features_along(Q)  # orientations continuous along the motion
     for i in range(1, N):
         st = robot.evaluate(Q[i - 1])
         h = robot.centroidal_momentum(Q[i - 1], V[i])
@@ -120,24 +137,44 @@ def _verify(
         tb = st.base_twist(V[i, 6:])
         twist_err = max(twist_err, float(np.abs(tb - V[i, :6]).max()))
         w_rec[i] = st.base_rotation @ tb[3:]
-        q_next = pin.integrate(robot.model, Q[i - 1], V[i] * dt)
-        integ = max(integ, float(np.abs(pin.difference(robot.model, Q[i], q_next)).max()))
+        if not hermite:
+            q_next = pin.integrate(robot.model, Q[i - 1], V[i] * dt)
+            integ = max(integ, float(np.abs(pin.difference(robot.model, Q[i], q_next)).max()))
     R0 = pin.Quaternion(Q[0, 3:7]).toRotationMatrix()
     drift = max(
         float(np.linalg.norm(pin.log3(R0.T @ pin.Quaternion(qi[3:7]).toRotationMatrix())))
         for qi in Q
     )
-    feats = system.features_along(Q)  # orientations continuous along the motion
     mu = np.array([_mu(system, qi, f) for qi, f in zip(Q, feats, strict=True)])
     mu_min = float(plan.meta["planner"].get("mu_min", 0.0))
     worst = int(np.argmin(np.where(np.isfinite(mu), mu, -np.inf)))
     s_d = a["desired_features"]
     scale = feature_scale(s_d, specs)
+    if hermite:
+        integ = _law_consistency(system, plan, Q, feats, dt, scale)
     slices = system.camera_slices()
     reproj = float(np.abs((feats - a["features"]) * scale).max())
     theta = a["joint_positions"]
     lim_ok = bool(np.all(theta >= robot.lower) and np.all(theta <= robot.upper))
     worst_lim = float(max(np.max(robot.lower - theta), np.max(theta - robot.upper)))
+    rate_check = None
+    if int(plan.meta["version"]) >= 2:  # version-1 files predate the rate limits
+        try:
+            lim = joint_rate_limits(
+                robot.velocity_limit, plan.meta["planner"].get("joint_velocity_limit")
+            )
+        except (ReactionlessError, TypeError, ValueError) as exc:
+            raise PlanFileError(f"{plan.path}: meta.planner.joint_velocity_limit: {exc}") from exc
+        rates = np.abs(np.vstack([a["joint_velocities"], plan.joint_velocities_end()]))
+        excess = float((rates - lim).max())
+        rate_check = Check(
+            "joint_rate",
+            excess,
+            0.0,
+            "rad/s",
+            excess <= 0.0,
+            "max excess of |joint rate| (interval ends) over the rate limits (<= 0 holds)",
+        )
     fov_bad = 0
     for qi in Q:
         obs = system.observe(robot.camera_poses(qi))
@@ -164,11 +201,19 @@ def _verify(
         c("total_base_reaction", tbr, "rad", "sum |w_base| dt"),
         c("attitude_drift", drift, "rad", "max rotation of the base from the start"),
         c("feature_reprojection", reproj, "px", "stored vs re-projected features"),
-        c("integration_consistency", integ, "m | rad", "q[i] vs integrate(q[i-1], v[i] dt)"),
+        c(
+            "integration_consistency",
+            integ,
+            "m | rad | rad/s",
+            "q[i] vs the RK4 step of the law from q[i-1]; end rates vs the law at q[i]"
+            if hermite
+            else "q[i] vs integrate(q[i-1], v[i] dt)",
+        ),
         c("time_consistency", tcons, "s", "time[i] = i dt"),
         Check(
             "joint_limits", worst_lim, 0.0, "rad", lim_ok, "max excess over the limits (<= 0 holds)"
         ),
+        *([rate_check] if rate_check else []),
         Check(
             "field_of_view",
             float(fov_bad),
@@ -213,16 +258,24 @@ def _verify(
     for k, v in enumerate(final_vel):
         checks.append(c("final_joint_velocity", v, "rad/s", f"arm {k + 1}"))
     if execution:
-        ex = simulate_execution(robot, Q[0], a["joint_velocities"], dt, EXECUTION_SUBSTEPS)
-        checks.append(
-            c(
-                "executed_attitude_drift",
-                ex.max_attitude_drift,
-                "rad",
-                f"max base rotation executing the held rates (Magnus 4, {EXECUTION_SUBSTEPS} "
-                "substeps per interval)",
+        if hermite:
+            n_sub = EXECUTION_SUBSTEPS_HERMITE
+            ex = simulate_execution(
+                robot, Q[0], a["joint_velocities"], dt, n_sub, theta, plan.joint_velocities_end()
             )
+            what = "the cubic-Hermite joint motion"
+        else:
+            n_sub = EXECUTION_SUBSTEPS
+            ex = simulate_execution(robot, Q[0], a["joint_velocities"], dt, n_sub)
+            what = "the held rates"
+        ex_check = c(
+            "executed_attitude_drift_hermite" if hermite else "executed_attitude_drift",
+            ex.max_attitude_drift,
+            "rad",
+            f"max base rotation executing {what} (Magnus 4, {n_sub} substeps per interval)",
         )
+        # one check name, whichever model (the threshold key says which limit applies)
+        checks.append(replace(ex_check, name="executed_attitude_drift"))
         ex_err = per_camera_errors(system.features(ex.q[-1], feats[-1]), s_d, scale, slices)
         for k, e in enumerate(ex_err):
             checks.append(
@@ -254,3 +307,47 @@ def _mu(system: EyeInHandSystem, q: np.ndarray, reference: np.ndarray) -> float:
         return float(system.evaluate(q, reference).mu)
     except ReactionlessError:
         return float("nan")
+
+
+def _law_consistency(
+    system: EyeInHandSystem,
+    plan: PlanFile,
+    Q: np.ndarray,
+    feats: np.ndarray,
+    dt: float,
+    scale: np.ndarray,
+) -> float:
+    """Largest difference [m | rad | rad/s] between a cubic-Hermite plan's samples and the
+    reactionless law: ``q[i]`` against the RK4 step of the law from ``q[i-1]`` with the stored
+    feature rate, and the stored start and end joint rates against ``J_r s_dot`` at ``q[i-1]``
+    and ``q[i]`` (eq. 7), the planner's self-motion climb (option ``mu_climb``, recomputed with
+    the same function) added to the law when the plan used it."""
+    robot = system.robot
+    a = plan.arrays
+    sdot, jv, jv_end = a["feature_velocities"], a["joint_velocities"], plan.joint_velocities_end()
+    opts = plan.meta["planner"]
+    mu_climb, mu_min = float(opts.get("mu_climb", 0.0)), float(opts.get("mu_min", 0.0))
+    z_d = scale * a["desired_features"]
+
+    def extra_at(st):
+        return faded_climb(system, st, scale, z_d, mu_climb, mu_min)
+
+    def law(st, sd):
+        v = reactionless_velocity(st.law.J_r, st.B_r, sd)
+        add = extra_at(st)
+        return v if add is None else v + add
+
+    worst = 0.0
+    J_prev = system.evaluate(Q[0], feats[0])
+    for i in range(1, Q.shape[0]):
+        st = system.evaluate(Q[i], feats[i])
+        v0 = law(J_prev, sdot[i])
+        q_next, _ = law_step(system, Q[i - 1], v0, sdot[i], dt, feats[i - 1], extra_at=extra_at)
+        worst = max(
+            worst,
+            float(np.abs(pin.difference(robot.model, Q[i], q_next)).max()),
+            float(np.abs(v0[6:] - jv[i]).max()),
+            float(np.abs(law(st, sdot[i])[6:] - jv_end[i]).max()),
+        )
+        J_prev = st
+    return worst

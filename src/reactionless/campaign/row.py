@@ -157,7 +157,8 @@ class RunRow:
                 cams.setdefault(split[1], {})[split[0]] = _float(v)
         kw["cameras"] = tuple(CameraFigures(n, **f) for n, f in cams.items())
         opts = [(col[4:], _option(v)) for col, v in rec.items() if col.startswith("opt_")]
-        kw["options"] = tuple(o for o in opts if o[1] is not None)
+        # an option whose value is None (e.g. joint_velocity_limit: the URDF's) keeps its column
+        kw["options"] = tuple(o for o in opts if o[1] is not None or o[0] in _NONE_OPTIONS)
         return cls(**kw)
 
 
@@ -218,6 +219,10 @@ def _bool(v: Any) -> bool | None:
     if isinstance(v, str):
         return v.strip().lower() == "true"
     return bool(v)
+
+
+#: planner options whose value may be None (the CSV's empty cell reads back as None)
+_NONE_OPTIONS = ("joint_velocity_limit",)
 
 
 def _option(v: Any) -> Any:

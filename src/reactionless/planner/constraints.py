@@ -1,18 +1,22 @@
 """Constraints validated at every new configuration (paper Section IV-B, DESIGN section 5):
 joint limits, field of view (every corner in front of its camera and inside the image), the
-singularity index bound ``mu >= mu_min`` with a regular law, and finite numbers."""
+singularity index bound ``mu >= mu_min`` with a regular law, finite numbers, and the joint rate
+limits ``|theta_dot_j| <= limit_j`` (the URDF's ``<limit velocity>``, Pinocchio's
+``model.velocityLimit``, or the planner option ``joint_velocity_limit``) on the rates at both
+ends of every (sub)step."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from reactionless.errors import OptionsError
 from reactionless.planner.options import PlannerOptions
 from reactionless.servo import EyeInHandSystem, SystemState
 
-__all__ = ["Constraints", "CAUSES"]
+__all__ = ["Constraints", "CAUSES", "joint_rate_limits"]
 
 #: Names of the violated constraints, in the order they are checked.
-CAUSES = ("joint_limit", "field_of_view", "numerical", "singularity")
+CAUSES = ("joint_rate", "joint_limit", "field_of_view", "numerical", "singularity")
 
 
 class Constraints:
@@ -23,6 +27,9 @@ class Constraints:
         self.options = options
         self.lower = system.robot.lower + options.joint_margin
         self.upper = system.robot.upper - options.joint_margin
+        self.rate_limit = joint_rate_limits(
+            system.robot.velocity_limit, options.joint_velocity_limit
+        )
         # field-of-view bounds per camera [px]: PinholeCamera.contains with the image margin
         mg = options.image_margin
         self._fov = [
@@ -36,6 +43,10 @@ class Constraints:
     def joints_ok(self, theta: np.ndarray) -> bool:
         """Joint angles [rad] within the limits shrunk by ``joint_margin``."""
         return not ((theta < self.lower) | (theta > self.upper)).any()
+
+    def rates_ok(self, theta_dot: np.ndarray) -> bool:
+        """Joint rates [rad/s] within the per-joint rate limits."""
+        return bool((np.abs(theta_dot) <= self.rate_limit).all())
 
     def check(self, st: SystemState) -> str | None:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
@@ -94,3 +105,20 @@ class Constraints:
                 f"{self.system.m}, of the reactionless task {law.secondary_rank} of 3; {mu})"
             )
         return label
+
+
+def joint_rate_limits(urdf_limits: np.ndarray, lim: float | list[float] | None) -> np.ndarray:
+    """Per-joint rate limits [rad/s] (n,): ``lim`` (the option ``joint_velocity_limit``: one
+    number for every joint, or one per joint) when set, else the robot's URDF limits."""
+    n = urdf_limits.shape[0]
+    if lim is None:
+        return np.asarray(urdf_limits, dtype=float)
+    out = np.broadcast_to(np.asarray(lim, dtype=float), (n,)) if np.ndim(lim) == 0 else None
+    if out is None:
+        out = np.asarray(lim, dtype=float)
+        if out.shape != (n,):
+            raise OptionsError(
+                f"planner.joint_velocity_limit: expected one number or {n} (one per joint), "
+                f"got a list of {out.size}"
+            )
+    return out.copy()

@@ -65,8 +65,9 @@ class DirectServo:
             st = sys_.evaluate(np.asarray(q_init, dtype=float))
         except ReactionlessError as exc:
             raise ConfigurationError(f"invalid start: {exc}") from exc
-        qs, vs, sdots, mus, feats = (
+        qs, vs, ves, sdots, mus, feats = (
             [st.robot.q.copy()],
+            [np.zeros(sys_.robot.nv)],
             [np.zeros(sys_.robot.nv)],
             [np.zeros(sys_.m)],
             [st.mu],
@@ -77,10 +78,9 @@ class DirectServo:
         outcome = None
         violation = None
         k = 0
+        law_evals = 0
         if cause0:
-            outcome = Outcome(
-                "failure", f"invalid start: {self.constraints.describe(st, cause0)}"
-            )
+            outcome = Outcome("failure", f"invalid start: {self.constraints.describe(st, cause0)}")
         while outcome is None:
             err = S * (st.features - s_d)
             td = vs[-1][6:]
@@ -108,7 +108,9 @@ class DirectServo:
                 o.dt,
                 o.substeps,
                 st.features,
+                integrator=o.integrator,
             )
+            law_evals += step.evaluations
             if not step.ok:
                 violation = self._violation(st, sdot, len(qs))
                 rej[step.cause] += 1
@@ -120,6 +122,7 @@ class DirectServo:
             for row in step.rows:
                 qs.append(np.array(row.q))
                 vs.append(row.v)
+                ves.append(row.v_end)
                 sdots.append(sdot)
                 mus.append(row.state.mu)
                 feats.append(row.state.features)
@@ -135,6 +138,7 @@ class DirectServo:
             feature_velocities=np.array(sdots),
             mu=np.array(mus),
             settle_from=N,
+            v_end=np.array(ves),
         )
         d = np.linalg.norm((traj.features - s_d) * S, axis=1)
         stats = PlanStats(
@@ -148,6 +152,7 @@ class DirectServo:
             best_distance=float(d.min()),
             max_feature_drift=0.0,
             min_mu=float(traj.mu.min()),
+            law_evaluations=law_evals,
         )
         tree = {
             "tree_parent": np.arange(N) - 1,

@@ -11,13 +11,20 @@ from reactionless.errors import OptionsError
 __all__ = ["PlannerOptions", "PRESETS", "DEFAULT_PRESET"]
 
 FeatureUpdate = Literal["measured", "integrated"]
+Integrator = Literal["rk4", "euler"]
 
 #: Named sets of option values (docs/planner.md, "Presets"); every other option keeps the
 #: dataclass default. ``paper`` is Algorithm 1 with the existing remedies (the dataclass defaults
 #: themselves); ``default`` adds the hard-goal methods of issue 10 and a faster gain.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
-    "default": {"gain": 1.0, "max_joint_rate": 0.1, "connect_steps": 500, "mu_climb": 0.3},
+    "default": {
+        "gain": 1.0,
+        "max_joint_rate": 0.1,
+        "connect_steps": 500,
+        "mu_climb": 0.3,
+        "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
+    },
 }
 #: The preset of a scenario whose ``[planner]`` table names none.
 DEFAULT_PRESET = "default"
@@ -50,6 +57,13 @@ class PlannerOptions:
             reactionless map at each part's start (the plan then has ``substeps`` samples per
             extension). Reduces the base drift the robot *executes* between samples; 1 is the
             paper.
+        integrator: how one extension integrates the reactionless law: ``"rk4"`` (default, in
+            every preset) the fourth-order commutator-free Lie-group method, so that every node
+            is a state of the continuous reactionless motion; ``"euler"`` the paper's step (joint
+            rates held over the step). See :mod:`reactionless.planner.extension`.
+        joint_velocity_limit: joint rate limit [rad/s], one number for every joint or a list
+            with one per joint; ``None`` (default): the URDF's ``<limit velocity>`` of each joint.
+            The rates at both ends of every step must satisfy ``|theta_dot_j| <= limit_j``.
         mu_min: lower bound of the singularity index (eq. 9) [(kg m^2)^3]; 0 disables it.
         joint_margin: joint angles must stay this far inside the model's limits [rad].
         image_margin: corners must stay this far inside the image border [px].
@@ -92,6 +106,8 @@ class PlannerOptions:
     a_bound: float = 20.0
     dt: float = 0.1
     substeps: int = 1
+    integrator: Integrator = "rk4"
+    joint_velocity_limit: float | list[float] | None = None
     mu_min: float = 1e5
     joint_margin: float = 0.0
     image_margin: float = 0.0
@@ -136,6 +152,17 @@ class PlannerOptions:
         need(_pos(self.a_bound), "a_bound", "expected a finite number > 0")
         need(_pos(self.dt), "dt", "expected a finite number > 0 [s]")
         need(_is_int(self.substeps) and self.substeps >= 1, "substeps", "expected an integer >= 1")
+        need(self.integrator in ("rk4", "euler"), "integrator", 'expected "rk4" or "euler"')
+        lim = self.joint_velocity_limit
+        need(
+            lim is None
+            or (_num(lim) and lim > 0)  # type: ignore[operator]
+            or (
+                isinstance(lim, list) and bool(lim) and all(_num(x) and x > 0 for x in lim)  # type: ignore[operator]
+            ),
+            "joint_velocity_limit",
+            "expected a number > 0 [rad/s], a list of them (one per joint), or none",
+        )
         need(
             _num(self.mu_min) and math.isfinite(self.mu_min) and self.mu_min >= 0,
             "mu_min",

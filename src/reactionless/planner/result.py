@@ -68,9 +68,11 @@ class Violation:
 class Trajectory:
     """The backtracked path, one row per sample, time-ordered (row 0: the start, at rest).
 
-    Velocities follow a zero-order hold: row ``i`` holds the velocity applied over
-    ``(t_{i-1}, t_i]``, computed at configuration ``q_{i-1}``, so that
-    ``q_i = integrate(q_{i-1}, v_i dt)``.
+    Row ``i``'s velocity ``v`` is the one at the start of ``(t_{i-1}, t_i]``, computed at
+    configuration ``q_{i-1}``; ``v_end`` the one at its end, computed at ``q_i`` with the same
+    feature rate. Euler plans hold ``v`` over the interval (``v_end = v``,
+    ``q_i = integrate(q_{i-1}, v_i dt)``); RK4 plans follow the continuous reactionless motion,
+    the joint angles a cubic Hermite between the samples (docs/plan-file.md).
 
     Attributes:
         time: (N,) [s].
@@ -80,6 +82,7 @@ class Trajectory:
         feature_velocities: (N, m) planned feature rates of each sample [px/s, px^2/s].
         mu: (N,) singularity index at each sample [(kg m^2)^3].
         settle_from: index of the first settling sample (N when there is none).
+        v_end: (N, nv) velocity at the end of each interval (row 0 zero); ``None``: ``v``.
     """
 
     time: np.ndarray
@@ -89,6 +92,7 @@ class Trajectory:
     feature_velocities: np.ndarray
     mu: np.ndarray
     settle_from: int
+    v_end: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.time.shape[0])
@@ -105,6 +109,11 @@ class Trajectory:
     @property
     def joint_velocities(self) -> np.ndarray:
         return self.v[:, 6:]
+
+    @property
+    def joint_velocities_end(self) -> np.ndarray:
+        """(N, n) joint rates at the end of each interval [rad/s] (row 0: zero)."""
+        return self.joint_velocities if self.v_end is None else self.v_end[:, 6:]
 
     def base_rotations(self) -> np.ndarray:
         """(N, 3, 3) world-from-base rotations."""
@@ -136,6 +145,8 @@ class PlanStats:
         best_distance: smallest distance of a node to the goal [scaled px].
         max_feature_drift: largest |integrated - measured| features at a node [scaled px].
         min_mu: smallest singularity index on the returned path.
+        law_evaluations: evaluations of the reactionless law (system evaluations: stages and
+            end states of every extension tried, rejected ones included; the root excluded).
     """
 
     iterations: int
@@ -148,6 +159,7 @@ class PlanStats:
     best_distance: float
     max_feature_drift: float
     min_mu: float
+    law_evaluations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         from dataclasses import asdict

@@ -31,12 +31,39 @@ from reactionless.planner.tree import Tree
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
 
-__all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES"]
+__all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES", "faded_climb"]
 
 #: The self-motion climb fades out quadratically within this distance of the goal [scaled px].
 CLIMB_FADE = 2.0
 
-REJECTION_CAUSES = ("joint_limit", "singularity", "field_of_view", "numerical", "no_parent")
+#: The one list of rejection causes (planner counters, summaries, campaign columns).
+REJECTION_CAUSES = (
+    "joint_limit",
+    "singularity",
+    "field_of_view",
+    "numerical",
+    "joint_rate",
+    "no_parent",
+)
+
+
+def faded_climb(
+    system: EyeInHandSystem,
+    st: SystemState,
+    S: np.ndarray,
+    z_d: np.ndarray,
+    mu_climb: float,
+    mu_min: float,
+) -> np.ndarray | None:
+    """The self-motion velocity (nv,) added to extensions from ``st`` (option ``mu_climb``),
+    faded out within :data:`CLIMB_FADE` of the goal ``z_d`` [scaled px] (so the plan still ends
+    at rest); ``None`` when the option is off. ``S``: the feature scale; ``mu_climb`` [rad/s]
+    and ``mu_min`` the options."""
+    if mu_climb <= 0:
+        return None
+    e = float(np.linalg.norm(S * st.features - z_d))
+    rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
+    return climb_velocity(system, st, rate, mu_min)
 
 
 @dataclass(frozen=True)
@@ -57,6 +84,7 @@ class ImageSpaceRRT:
         self.system = system
         self.options = options or PlannerOptions()
         self.constraints = Constraints(system, self.options)
+        self._law_evaluations = 0  # of the current plan() call
 
     def check(self, st: SystemState) -> str | None:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
@@ -77,6 +105,7 @@ class ImageSpaceRRT:
         ``seed`` seeds a ``numpy.random.Generator`` (or is one); the same seed gives the same
         plan. Never raises for planning failures: the outcome says what happened.
         """
+        self._law_evaluations = 0
         t0 = time.perf_counter()
         o = self.options
         sys_ = self.system
@@ -215,19 +244,28 @@ class ImageSpaceRRT:
     def _step(self, q_p, J_r, B_r, sdot, s_p, climb=None) -> Step:
         o = self.options
         at = self._climb if o.mu_climb > 0 else None
-        return integrate_step(
-            self.system, self.constraints, q_p, J_r, B_r, sdot, o.dt, o.substeps, s_p, climb, at
+        step = integrate_step(
+            self.system,
+            self.constraints,
+            q_p,
+            J_r,
+            B_r,
+            sdot,
+            o.dt,
+            o.substeps,
+            s_p,
+            climb,
+            at,
+            integrator=o.integrator,
         )
+        self._law_evaluations += step.evaluations
+        return step
 
     def _climb(self, st: SystemState) -> np.ndarray | None:
         """The self-motion velocity added to extensions from ``st`` (option ``mu_climb``),
         faded out near the goal (so the plan still ends at rest)."""
         o = self.options
-        if o.mu_climb <= 0:
-            return None
-        e = float(np.linalg.norm(self._S * st.features - self._z_d))
-        rate = o.mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
-        return climb_velocity(self.system, st, rate, o.mu_min)
+        return faded_climb(self.system, st, self._S, self._z_d, o.mu_climb, o.mu_min)
 
     def _extend(
         self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray, mode: str = "filter"
@@ -329,8 +367,9 @@ class ImageSpaceRRT:
         path = tree.path_to(last)
         n = self.options.substeps
         robot = self.system.robot
-        qs, vs, zdots, mus = (
+        qs, vs, ves, zdots, mus = (
             [tree.q[path[0]].copy()],
+            [np.zeros(robot.nv)],
             [np.zeros(robot.nv)],
             [tree.zdot[path[0]]],
             [tree.mu[path[0]]],
@@ -338,18 +377,26 @@ class ImageSpaceRRT:
         for row in range(1, len(path)):
             i, p = path[row], tree.parent[path[row]]
             sdot = tree.zdot[i] / S
-            steps: list[tuple[np.ndarray, np.ndarray, SystemState | None]]
+            steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, SystemState | None]]
             climb = tree.climb[p] if self.options.mu_climb > 0 else None
             if n == 1:
                 v = reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot)
-                steps = [(tree.q[i], v if climb is None else v + climb, None)]
+                v = v if climb is None else v + climb
+                if self.options.integrator == "euler":
+                    v_end = v
+                else:
+                    v_end = reactionless_velocity(tree.J_r[i], tree.B_r[i], sdot)
+                    if climb is not None:
+                        v_end = v_end + tree.climb[i]
+                steps = [(tree.q[i], v, v_end, None)]
             else:
                 step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot, tree.z[p] / S, climb)
                 assert step.ok and np.array_equal(step.end.q, tree.q[i])
-                steps = [(r.q, r.v, r.state) for r in step.rows]
-            for k, (q, v, st) in enumerate(steps):
+                steps = [(r.q, r.v, r.v_end, r.state) for r in step.rows]
+            for k, (q, v, v_end, st) in enumerate(steps):
                 qs.append(np.array(q))
                 vs.append(v)
+                ves.append(v_end)
                 zdots.append(tree.zdot[i])
                 mus.append(tree.mu[i] if st is None or k == n - 1 else st.mu)
         q = np.array(qs)
@@ -363,12 +410,14 @@ class ImageSpaceRRT:
             feature_velocities=np.array(zdots) / S,
             mu=np.array(mus),
             settle_from=N - settle_steps * n,
+            v_end=np.array(ves),
         )
 
     def _result(
         self, outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed
     ) -> PlanResult:
         settle = counters["settle"]
+        law_evaluations = self._law_evaluations  # before the replay of substeps
         traj = self._trajectory(tree, last, S, settle)
         d = np.linalg.norm(tree.z[: tree.size] - S * s_d, axis=1)
         stats = PlanStats(
@@ -382,6 +431,7 @@ class ImageSpaceRRT:
             best_distance=float(d.min()),
             max_feature_drift=float(tree.drift[: tree.size].max()),
             min_mu=float(traj.mu.min()),
+            law_evaluations=law_evaluations,
         )
         exported = tree.export(release=True)  # the tree's last use
         return PlanResult(

@@ -145,6 +145,8 @@ class FreeFloatingRobot:
         self._camera_ids = tuple(ids)
         self.lower = _readonly(model.lowerPositionLimit[7:])
         self.upper = _readonly(model.upperPositionLimit[7:])
+        #: per-joint rate limits [rad/s] from the URDF's ``<limit velocity>``
+        self.velocity_limit = _readonly(model.velocityLimit[6:])
         self.total_mass = float(pin.computeTotalMass(model))
         M0 = pin.crba(model, self._data, pin.neutral(model))
         # Pinocchio 3+ fills the whole matrix; older bindings only the upper triangle

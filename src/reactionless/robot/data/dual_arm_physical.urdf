@@ -21,7 +21,7 @@
     <child link="arm1_link1"/>
     <origin xyz="0 0.25 0" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm1_link1">
     <inertial>
@@ -40,7 +40,7 @@
     <child link="arm1_link2"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm1_link2">
     <inertial>
@@ -59,7 +59,7 @@
     <child link="arm1_link3"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm1_link3">
     <inertial>
@@ -78,7 +78,7 @@
     <child link="arm1_link4"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm1_link4">
     <inertial>
@@ -97,7 +97,7 @@
     <child link="arm1_link5"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm1_link5">
     <inertial>
@@ -116,7 +116,7 @@
     <child link="arm1_link6"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm1_link6">
     <inertial>
@@ -135,7 +135,7 @@
     <child link="arm1_link7"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm1_link7">
     <inertial>
@@ -165,7 +165,7 @@
     <child link="arm2_link1"/>
     <origin xyz="0 -0.25 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm2_link1">
     <inertial>
@@ -184,7 +184,7 @@
     <child link="arm2_link2"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm2_link2">
     <inertial>
@@ -203,7 +203,7 @@
     <child link="arm2_link3"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm2_link3">
     <inertial>
@@ -222,7 +222,7 @@
     <child link="arm2_link4"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm2_link4">
     <inertial>
@@ -241,7 +241,7 @@
     <child link="arm2_link5"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm2_link5">
     <inertial>
@@ -260,7 +260,7 @@
     <child link="arm2_link6"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm2_link6">
     <inertial>
@@ -279,7 +279,7 @@
     <child link="arm2_link7"/>
     <origin xyz="0 0 1" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="100" velocity="2"/>
   </joint>
   <link name="arm2_link7">
     <inertial>
