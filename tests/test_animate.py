@@ -299,7 +299,9 @@ def test_urdf_mesh_visual_is_found_through_package_uri(tmp_path):
 # -- video ----------------------------------------------------------------------------------------
 @pytest.mark.parametrize("ext", ["gif", "mp4"])
 def test_video_is_written_with_a_named_renderer(plan_path, tmp_path, ext):
-    path, renderer = write_video(load_motion(plan_path), tmp_path / f"plan.{ext}", max_frames=4)
+    path, renderer = write_video(
+        load_motion(plan_path), tmp_path / f"plan.{ext}", "matplotlib", max_frames=4
+    )
     assert renderer == "matplotlib" and path.exists()
     data = path.read_bytes()
     if ext == "gif":
@@ -311,6 +313,59 @@ def test_video_is_written_with_a_named_renderer(plan_path, tmp_path, ext):
         assert data[4:8] == b"ftyp"
     with pytest.raises(ReactionlessError, match="choose a .mp4 or .gif"):
         write_video(load_motion(plan_path), tmp_path / "plan.avi")
+
+
+def _mujoco_frames_or_skip(D, idx, centre, radius):
+    from reactionless.animate.mjvideo import RendererUnavailable, render_frames
+
+    try:
+        return render_frames(D, idx, centre, radius, width=320, height=240)
+    except RendererUnavailable as exc:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"CI must run the MuJoCo renderer (MUJOCO_GL=egl): {exc}")
+        pytest.skip(f"no offscreen GL context for MuJoCo here: {exc}")
+
+
+def test_mujoco_video_scene_carries_every_visual_and_plate(plan_path):
+    """One mocap body per link, one geom per URDF visual (boxes at half their size) and one
+    plate per camera target."""
+    import mujoco
+
+    from reactionless.animate.mjvideo import build_scene
+    from reactionless.animate.scene import scene_data
+
+    D = scene_data(load_motion(plan_path))
+    model, mocap = build_scene(D, 320, 240)
+    assert model.nmocap == len(D["links"]) == len(mocap)
+    assert model.ngeom == len(D["visuals"]) + len(D["cameras"])
+    boxes = [v for v in D["visuals"] if v["type"] == "box"]
+    box_sizes = model.geom_size[model.geom_type == mujoco.mjtGeom.mjGEOM_BOX]
+    for v in boxes:  # the plates are boxes too; every URDF box is among them at half size
+        assert np.any(np.all(np.isclose(box_sizes, np.asarray(v["size"]) / 2), axis=1))
+
+
+def test_mujoco_video_frames_follow_the_link_poses(plan_path):
+    """The base box is drawn where the scene data puts the base: moving the base's pose in the
+    data moves the rendered pixels, and the frames are not blank."""
+    from reactionless.animate.scene import scene_data
+    from reactionless.animate.video import _limits
+
+    D = scene_data(load_motion(plan_path))
+    centre, radius = _limits(D)
+    (a,) = _mujoco_frames_or_skip(D, np.array([0]), centre, radius)
+    assert a.shape == (240, 320, 3) and a.std() > 1.0
+    base = D["links"].index(D["base_link"])
+    row = list(D["planned"]["poses"][0])
+    row[7 * base] += 1.5  # the base 1.5 m along x
+    D["planned"]["poses"][0] = row
+    (b,) = _mujoco_frames_or_skip(D, np.array([0]), centre, radius)
+    assert np.abs(a.astype(int) - b.astype(int)).sum() > 1000
+
+
+def test_auto_renderer_names_mujoco_or_says_why_not(plan_path, tmp_path):
+    path, renderer = write_video(load_motion(plan_path), tmp_path / "v.gif", max_frames=2)
+    assert path.exists()
+    assert renderer == "mujoco" or renderer.startswith("matplotlib (mujoco unavailable")
 
 
 def test_ci_does_not_skip_the_browser_test(monkeypatch):
@@ -336,6 +391,8 @@ def test_cli_animate_says_which_files_it_wrote(plan_path, tmp_path):
         str(tmp_path / "v.gif"),
         "--max-frames",
         "2",
+        "--renderer",
+        "matplotlib",
         timeout=600,
     )
     assert r.returncode == 0, r.stderr

@@ -28,7 +28,7 @@ from reactionless.vision import PinholeCamera  # noqa: E402
 
 __all__ = ["RENDERERS", "write_video"]
 
-RENDERERS = ("matplotlib",)
+RENDERERS = ("auto", "mujoco", "matplotlib")
 _EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
 
 
@@ -177,13 +177,18 @@ def _limits(D: dict[str, Any]) -> tuple[np.ndarray, float]:
 def write_video(
     motion: Motion,
     out: str | Path,
-    renderer: str = "matplotlib",
+    renderer: str = "auto",
     fps: int = 15,
     max_frames: int = 100,
     mesh_dirs=(),
 ) -> tuple[Path, str]:
     """Render the animation to ``out`` (``.mp4`` or ``.gif``, written atomically); returns the
-    path and the renderer's name."""
+    path and the name of the renderer used.
+
+    ``renderer``: ``"mujoco"`` (MuJoCo's offscreen renderer: the 3-D view with the robot's
+    visuals and the target plates, ``animate/mjvideo.py``), ``"matplotlib"`` (the 3-D view as
+    wireframes beside each camera's image) or ``"auto"``: MuJoCo where an offscreen GL context
+    can be made (EGL here), else matplotlib, and the returned name says why."""
     path = Path(out)
     ext = path.suffix.lower()
     if ext not in (".mp4", ".gif"):
@@ -191,13 +196,37 @@ def write_video(
     if renderer not in RENDERERS:
         raise ReactionlessError(f"unknown renderer {renderer!r}; choose one of {RENDERERS}")
     D = scene_data(motion, mesh_dirs)
+    indices = _frames(len(D["planned"]["time"]), max_frames)
+    images, used = None, "matplotlib"
+    if renderer in ("auto", "mujoco"):
+        from reactionless.animate.mjvideo import RendererUnavailable, render_frames
+
+        centre, radius = _limits(D)
+        try:
+            images, used = render_frames(D, indices, centre, radius), "mujoco"
+        except RendererUnavailable as exc:
+            if renderer == "mujoco":
+                raise
+            used = f"matplotlib (mujoco unavailable: {exc})"
+    if images is None:
+        images = _matplotlib_frames(D, indices)
+    _encode(images, path, ext, fps)
+    return path, used
+
+
+def _matplotlib_frames(D: dict[str, Any], indices: np.ndarray) -> list[np.ndarray]:
     segs = []
     for v in D["visuals"]:
         width = 1.0 if v["type"] in ("box", "mesh") else 3.0
         segs.append((D["links"].index(v["link"]), _visual_segments(v), width))
     frames = _Frames(D, segs, _limits(D))
-    images = [frames.draw(int(i)) for i in _frames(len(D["planned"]["time"]), max_frames)]
+    images = [frames.draw(int(i)) for i in indices]
     plt.close(frames.fig)
+    return images
+
+
+def _encode(images: list[np.ndarray], path: Path, ext: str, fps: int) -> None:
+    """Encode RGB frames to MP4 (H.264) or GIF, atomically."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=ext)
     os.close(fd)
@@ -229,4 +258,3 @@ def write_video(
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-    return path, renderer

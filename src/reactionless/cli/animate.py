@@ -27,7 +27,10 @@ def register(sub) -> None:
     a.add_argument("--out", help="HTML page to write (default: the plan's name with .html)")
     a.add_argument("--video", metavar="FILE", help="also render a video: FILE.mp4 or FILE.gif")
     a.add_argument(
-        "--renderer", choices=["matplotlib"], default="matplotlib", help="video renderer"
+        "--renderer",
+        choices=["auto", "mujoco", "matplotlib"],
+        default="auto",
+        help="video renderer: MuJoCo offscreen (EGL) where it works, else matplotlib (auto)",
     )
     a.add_argument("--fps", type=int, default=15, help="video frames per second (default 15)")
     a.add_argument("--max-frames", type=int, default=100, help="most video frames (default 100)")
