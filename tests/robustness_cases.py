@@ -346,6 +346,14 @@ CASES: list[Case] = [
         scenario_edit(("fx = 800.0", "zoom = 2\nfx = 800.0")),
     ),
     Case(
+        "unknown-key-line-break",
+        S,
+        "a quoted key holding a line break (`\"a\\nb\" = 1`) in the first `[[cameras]]`",
+        E + 'bad.toml: cameras[0]."a\\nb": unknown key; expected one of name, frame, fx, fy, cx, '
+        "cy, width, height, target, features, corner",
+        scenario_edit(("fx = 800.0", '"a\\nb" = 1\nfx = 800.0')),
+    ),
+    Case(
         "unknown-target-key",
         S,
         "`normal = ...` → `norml = ...` in the first target",
