@@ -84,8 +84,14 @@ def _table2() -> Suite:
     return Suite("table2", "table2.toml", t2.TITLE, t2.intro, t2.SECTIONS, t2.passed)
 
 
+def _hard() -> Suite:
+    from reactionless import reproduce_hard as h
+
+    return Suite("hard", "hard.toml", h.TITLE, h.intro, h.SECTIONS, h.passed)
+
+
 #: the suites by name (a factory each: their report modules load on use)
-SUITES: dict[str, Callable[[], Suite]] = {"table2": _table2}
+SUITES: dict[str, Callable[[], Suite]] = {"table2": _table2, "hard": _hard}
 DEFAULT_SUITE = "table2"
 
 

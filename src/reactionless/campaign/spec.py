@@ -3,8 +3,10 @@
 A spec is scenarios x feature counts x a grid of planner options x seeds. It may be split into
 named ``[[experiments]]`` (as the shipped reproduction suites are): each experiment takes the
 top-level keys as defaults and may set its own ``scenarios``, ``features``, ``seeds``, ``grid``,
-``kind`` (``rrt``: the planner; ``direct``: direct visual servoing), ``profiles`` and ``tags``,
-and adds its ``[options]`` over the top-level ones.
+``kind`` (``rrt``: the planner; ``direct``: direct visual servoing), ``preset``, ``profiles``
+and ``tags``, and adds its ``[options]`` over the top-level ones. ``preset = "NAME"`` replaces,
+for every option some preset sets, the scenario's value by preset NAME's (``[options]`` still
+win): ``preset = "paper"`` runs the paper's planner on scenarios that use the default preset.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ SPEC_KEYS = (
     "verify",
     "retries",
     "kind",
+    "preset",
     "profiles",
     "experiments",
 )
@@ -53,6 +56,7 @@ EXPERIMENT_KEYS = (
     "options",
     "grid",
     "kind",
+    "preset",
     "profiles",
     "tags",
 )
@@ -261,10 +265,12 @@ def parse_spec(
 def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
     """The runs of one experiment (or of a spec without experiments), with camera names."""
     from reactionless.planner import PlannerOptions
-    from reactionless.scenario import builtin_scenarios, load_scenario
+    from reactionless.scenario import SUITES, builtin_scenarios, load_scenario
 
     def pfail(key: str, msg: str) -> CampaignError:
         return fail(prefix + key, msg)
+
+    preset = _preset_values(data.get("preset"), pfail)
 
     kind = data.get("kind", "rrt")
     if kind not in KINDS:
@@ -318,7 +324,7 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
     entries = data["scenarios"]
     if not isinstance(entries, list) or not entries:
         raise pfail("scenarios", f"expected a non-empty list, got {_tname(entries)}")
-    builtins = builtin_scenarios()
+    builtins = builtin_scenarios() + [n for suite in SUITES for n in builtin_scenarios(suite)]
     loaded = []
     seen: dict[tuple[str, int], str] = {}
     for i, entry in enumerate(entries):
@@ -357,7 +363,7 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
         cams = [m.name for m in sc.mounts]
         for combo in combos:
             over = fixed_n | dict(zip(grid_keys, combo, strict=True))
-            opts = normal(sc.options.to_dict() | over, key)
+            opts = normal(sc.options.to_dict() | preset | over, key)
             group = tuple(zip(grid_keys, combo, strict=True))
             for j, seed in enumerate(seeds):
                 k = run_key(label, sc.n_features, seed, opts, kind, exp)
@@ -377,3 +383,18 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
                     ),
                     cams,
                 )
+
+
+def _preset_values(name: Any, pfail) -> dict[str, Any]:
+    """The options an experiment's ``preset = NAME`` puts over a scenario's: preset NAME's
+    value of every option that some preset sets, and the ``preset`` label ({} without one)."""
+    from reactionless.planner import PlannerOptions
+    from reactionless.planner.options import PRESETS
+
+    if name is None:
+        return {}
+    if not isinstance(name, str) or name not in PRESETS:
+        raise pfail("preset", f"expected one of {', '.join(map(repr, PRESETS))}, got {name!r}")
+    values = PlannerOptions.from_preset(name).to_dict()
+    keys = {k for p in PRESETS.values() for k in p}
+    return {k: values[k] for k in sorted(keys)} | {"preset": name}
