@@ -19,7 +19,18 @@ from typing import Any
 from reactionless.campaign import CAMERA_COLUMNS, RunRow
 from reactionless.planfile import atomic_write_bytes
 
-__all__ = ["Rows", "Section", "ReportContext", "stats", "summarize", "markdown", "write_outputs"]
+__all__ = [
+    "BEGIN",
+    "END",
+    "Rows",
+    "Section",
+    "ReportContext",
+    "stats",
+    "summarize",
+    "markdown",
+    "splice",
+    "write_outputs",
+]
 
 
 class Rows:
@@ -205,7 +216,9 @@ def write_outputs(
     draw: bool = True,
 ) -> list[Path]:
     """Write results.json, table.md, results.md and (with ``draw``) the figures into
-    ``out_dir``; also the Markdown to ``report`` (figure links relative to it) when given."""
+    ``out_dir``; also the Markdown to ``report`` (figure links relative to it) when given: the
+    whole file, or, when it already holds the :data:`BEGIN` and :data:`END` markers, only what
+    is between them (:func:`splice`: the hand-written rest is kept)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     text = json.dumps(_jsonable(summary), indent=1, default=str)
@@ -223,9 +236,26 @@ def write_outputs(
         rel = os.path.relpath(out, rp.parent)
         ctx2 = replace(ctx, img=f"{rel}/")
         md2 = markdown(title, intro, sections, summary, ctx2)
+        old = rp.read_text() if rp.exists() else ""
+        if BEGIN in old and END in old:
+            md2 = splice(old, md2)
         atomic_write_bytes(rp, lambda f: f.write(md2.encode()))
         written.append(rp)
     return written
+
+
+#: the markers of a report's generated part (:func:`write_outputs`)
+BEGIN = "<!-- reactionless reproduce: generated from here -->"
+END = "<!-- reactionless reproduce: generated up to here -->"
+
+
+def splice(page: str, generated: str) -> str:
+    """``page`` with what lies between its :data:`BEGIN` and :data:`END` markers replaced by
+    ``generated`` without its first line (the title: the page has its own)."""
+    head, _, rest = page.partition(BEGIN)
+    _, _, tail = rest.partition(END)
+    body = generated.split("\n", 1)[1].strip("\n")
+    return f"{head}{BEGIN}\n{body}\n{END}{tail}"
 
 
 def _jsonable(d: Any) -> Any:
