@@ -32,14 +32,17 @@ def register(sub) -> None:
         "table2, runs the five Table II rows over N seeds, the direction-criterion and "
         "singularity ablations, the direct-servo baseline, the feature-update comparison and the "
         "executed-drift remedy, verifying every run; it writes runs.csv, table.md, results.md, "
-        "results.json and figures. Exit 0 when every Table II row succeeds in >= 95 % of seeds.",
+        "results.json and figures. Exit 0 when every Table II row succeeds in >= 95 % of seeds. "
+        "The hard suite runs the 15 hard goals (docs/hard.md): direct servo, planner, paper "
+        "preset and ablations; exit 0 when the planner is verified on >= 95 % of every "
+        "scenario's seeds.",
     )
     rp.add_argument(
         "--suite",
         default="table2",
         metavar="NAME",
-        help="the shipped suite to run (default table2: Table II, ablations, baseline; "
-        "docs/campaigns.md)",
+        help="the shipped suite to run: table2 (default: Table II, ablations, baseline) or hard "
+        "(the hard goals, docs/hard.md); docs/campaigns.md",
     )
     rp.add_argument("--seeds", type=int, default=20, help="seeds per row (default 20)")
     rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
@@ -48,12 +51,15 @@ def register(sub) -> None:
         "--report", metavar="MD", help="also write the report there (e.g. docs/results.md)"
     )
     rp.add_argument(
-        "--rows", help="only these Table II rows, e.g. symmetric:6,extremely-unsymmetric:6"
+        "--rows",
+        help="only these scenario rows of the suite, e.g. symmetric:6,extremely-unsymmetric:6 "
+        "or hard/roll30-one:10",
     )
     rp.add_argument(
         "--no-extras",
         action="store_true",
-        help="skip the singularity ablation and the scenarios where direct servoing fails",
+        help="skip the experiments tagged extra (table2: the singularity ablation and the "
+        "scenarios where direct servoing fails; hard: the ablations)",
     )
     rp.add_argument(
         "--resume",
