@@ -89,6 +89,7 @@ def _row(experiment, seed, solved=True, status="success", reason="", iterations=
         reason=reason,
         solved=solved,
         iterations=iterations,
+        verify_failures="" if solved else "drift",
         best_distance=87.7,
         min_mu=1.85e5,
         wall_time_s=1.0,
@@ -101,6 +102,7 @@ def test_hard_report_gives_the_direct_outcome_and_the_ablations():
     fov = "field of view constraint violated at t = 0.20 s"
     rows = [
         _row("direct", 0, solved=False, status="failure", reason=fov),
+        _row("direct_paper", 0, solved=False, reason="converged at t = 9.70 s"),
         *(_row("planner", s, iterations=60 + s) for s in range(3)),
         _row("planner", 3, solved=False, status="failure", iterations=5000),
         _row("no_filter", 0, solved=False, status="failure", iterations=1500),
@@ -110,6 +112,7 @@ def test_hard_report_gives_the_direct_outcome_and_the_ablations():
     (r,) = summary["rows"]
     assert r["solved"] == 3 and r["runs"] == 4 and r["iterations_median"] == 61
     assert r["direct"]["reason"] == fov and not r["direct"]["converged"]
+    assert r["direct_paper"]["converged"] and not r["direct_paper"]["verified"]
     assert not passed(summary)  # 75 % < 95 %
     assert passed({"rows": [r | {"success_rate": 1.0}]})
     (a,) = summary["ablation"]
@@ -119,7 +122,8 @@ def test_hard_report_gives_the_direct_outcome_and_the_ablations():
     line = next(x for x in md.splitlines() if x.startswith("| `hard/roll30-one` | field"))
     assert fov in line and "| 3 / 4 | 61 (62) |" in line  # medians over the verified
     assert "| 3 / 4 (61) | 1 / 2 (1200) |" in md
-    assert "The direct servo fails on 1 of 1 scenarios" in md
+    assert "does not converge on 1 of 1 at lambda = 1 and on 0 of 1 at lambda = 0.4" in md
+    assert "converged at t = 9.70 s (closest 87.7, min mu 1.85e+05); fails verify: drift" in md
     assert "(hard/fig_direct_vs_planner_roll30-one.png)" in md
 
 

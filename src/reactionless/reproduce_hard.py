@@ -48,7 +48,8 @@ def passed(summary: dict[str, Any]) -> bool:
 
 def _direct(rows: Rows, exp: str, name: str, nf: int) -> dict[str, Any] | None:
     """The outcome of a direct-servo run (seed 0): status, reason (the constraint and the
-    simulated time), closest scaled distance to the goal and min mu."""
+    simulated time), whether it converged (reached the goal) and passed ``verify`` (the checks
+    it failed), closest scaled distance to the goal and min mu."""
     runs = rows.of(exp, name, nf)
     if not runs:
         return None
@@ -56,7 +57,9 @@ def _direct(rows: Rows, exp: str, name: str, nf: int) -> dict[str, Any] | None:
     return {
         "status": r.status,
         "reason": r.reason,
-        "converged": r.solved,
+        "converged": r.status == "success",
+        "verified": r.solved,
+        "failed_checks": [c for c in r.verify_failures.split(";") if c],
         "closest": r.best_distance,
         "min_mu": r.min_mu,
     }
@@ -96,7 +99,18 @@ def _keep(st: dict[str, Any]) -> dict[str, Any]:
 def _outcome(d: dict[str, Any] | None) -> str:
     if d is None:
         return "-"
-    return f"{d['reason'] or d['status']} (closest {fmt(d['closest'])}, min mu {fmt(d['min_mu'])})"
+    text = f"{d['reason'] or d['status']} (closest {fmt(d['closest'])}, min mu {fmt(d['min_mu'])})"
+    if d["converged"] and not d["verified"]:
+        text += f"; fails verify: {', '.join(d['failed_checks']) or '-'}"
+    return text
+
+
+def _fails(entries: list[dict[str, Any]], which: str) -> str:
+    """'N of M' scenarios on which the direct servo ``which`` did not converge, or ''."""
+    runs = [e[which] for e in entries if e[which]]
+    if not runs:
+        return ""
+    return f"{sum(not d['converged'] for d in runs)} of {len(runs)}"
 
 
 def _rows_md(entries: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
@@ -128,13 +142,19 @@ def _rows_md(entries: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
             f"{fmt(e['min_mu_min'])} | {fmt(e['executed_attitude_drift_rad_median'])} "
             f"({fmt(e['executed_attitude_drift_rad_max'])}) |"
         )
-    direct = [e for e in entries if e["direct"]]
-    fails = sum(not e["direct"]["converged"] for e in direct)
     ok = sum(e["success_rate"] >= TARGET for e in entries)
+    direct = [
+        f"on {n} at {label}"
+        for n, label in (
+            (_fails(entries, "direct"), "lambda = 1"),
+            (_fails(entries, "direct_paper"), "lambda = 0.4"),
+        )
+        if n
+    ]
     L += [
         "",
-        f"The direct servo fails on {fails} of {len(direct)} scenarios; the planner is "
-        f"verified on >= {TARGET:.0%} of the seeds of {ok} of {len(entries)}.",
+        f"The direct servo does not converge {' and '.join(direct) or 'on -'} scenarios; the "
+        f"planner is verified on >= {TARGET:.0%} of the seeds of {ok} of {len(entries)}.",
     ]
     bad = [e for e in entries if e["solved"] < e["runs"]]
     for e in bad:
