@@ -122,7 +122,10 @@ def test_hard_report_gives_the_direct_outcome_and_the_ablations():
     line = next(x for x in md.splitlines() if x.startswith("| `hard/roll30-one` | field"))
     assert fov in line and "| 3 / 4 | 61 (62) |" in line  # medians over the verified
     assert "| 3 / 4 (61) | 1 / 2 (1200) |" in md
-    assert "does not converge on 1 of 1 at lambda = 1 and on 0 of 1 at lambda = 0.4" in md
+    assert (
+        "not converge on 1 of 1 scenarios at lambda = 1 and on 0 of 1 scenarios at lambda = 0.4"
+        in md
+    )
     assert "converged at t = 9.70 s (closest 87.7, min mu 1.85e+05); fails verify: drift" in md
     assert "(hard/fig_direct_vs_planner_roll30-one.png)" in md
 

@@ -144,7 +144,7 @@ def _rows_md(entries: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
         )
     ok = sum(e["success_rate"] >= TARGET for e in entries)
     direct = [
-        f"on {n} at {label}"
+        f"on {n} scenarios at {label}"
         for n, label in (
             (_fails(entries, "direct"), "lambda = 1"),
             (_fails(entries, "direct_paper"), "lambda = 0.4"),
@@ -153,7 +153,7 @@ def _rows_md(entries: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
     ]
     L += [
         "",
-        f"The direct servo does not converge {' and '.join(direct) or 'on -'} scenarios; the "
+        f"The direct servo does not converge {' and '.join(direct) or 'on -'}; the "
         f"planner is verified on >= {TARGET:.0%} of the seeds of {ok} of {len(entries)}.",
     ]
     bad = [e for e in entries if e["solved"] < e["runs"]]
