@@ -57,11 +57,15 @@ def test_scale_mode_keeps_the_direction(roll):
 
 
 def test_planner_applies_the_rate_bound(roll):
-    """Every edge of a tree grown with max_joint_rate has joint rates within it."""
+    """Every extension of a tree grown with max_joint_rate starts with joint rates within it.
+
+    The filter acts on the feature rate held over the extension, at its start (the parent's
+    map); with ``substeps = n`` the path has n samples per extension and the rate row that
+    starts extension e is row ``1 + n e``."""
     opts = replace(roll.options, connect_steps=0, mu_climb=0.0, max_iterations=60, settle=False)
     res = ImageSpaceRRT(roll.system(), opts).plan(roll.q_init, roll.desired_features, seed=0)
     rates = np.linalg.norm(res.trajectory.joint_velocities, axis=1)
-    assert rates.max() <= opts.max_joint_rate * (1 + 1e-6)
+    assert rates[1 :: opts.substeps].max() <= opts.max_joint_rate * (1 + 1e-6)
     paper = replace(opts, max_joint_rate=0.0)
     res0 = ImageSpaceRRT(roll.system(), paper).plan(roll.q_init, roll.desired_features, seed=0)
     assert np.linalg.norm(res0.trajectory.joint_velocities, axis=1).max() > 0.3
