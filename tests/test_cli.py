@@ -15,6 +15,7 @@ PLAN_KEYS = {
     "iterations",
     "nodes",
     "path_nodes",
+    "law_evaluations",
     "wall_time_s",
     "total_base_reaction_rad",
     "final_joint_velocity_norm",

@@ -26,7 +26,9 @@ def setup(sym):
     return system, Constraints(system, sym.options), st, sdot
 
 
-def _step(setup, dt=0.1, substeps=1, constraints=None, q=None, sdot=None):
+def _step(setup, dt=0.1, substeps=1, constraints=None, q=None, sdot=None, integrator="euler"):
+    """One step with the paper's held rate (Euler) unless ``integrator`` says otherwise: these
+    tests check the step's bookkeeping; tests/test_continuous_motion.py checks RK4."""
     system, cons, st, s = setup
     st = st if q is None else system.evaluate(q)
     return integrate_step(
@@ -38,6 +40,7 @@ def _step(setup, dt=0.1, substeps=1, constraints=None, q=None, sdot=None):
         s if sdot is None else sdot,
         dt,
         substeps,
+        integrator=integrator,
     )
 
 

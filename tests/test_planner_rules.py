@@ -190,7 +190,9 @@ def test_measured_features_are_stored_by_default(sym):
 def test_integrated_features_are_the_papers_update(sym):
     """``feature_update = "integrated"`` stores ``s_p + s_dot dt`` exactly (and the drift from
     what the camera sees is reported)."""
-    res = _plan(sym, max_iterations=60, settle=False, feature_update="integrated")
+    res = _plan(
+        sym, max_iterations=60, settle=False, feature_update="integrated", integrator="euler"
+    )
     t = res.tree
     par, z, zd = t["tree_parent"], t["tree_features"], t["tree_feature_velocities"]
     np.testing.assert_array_equal(z[1:], z[par[1:]] + zd[1:] * sym.options.dt)
@@ -220,10 +222,13 @@ def test_substeps_give_samples_at_each_part(sym):
     assert not np.array_equal(tr.v[1, 6:], tr.v[2, 6:])
 
 
-def test_trajectory_velocities_integrate_to_the_next_sample(sym, settled):
-    """Each sample's velocity (the parent's map applied to the edge's feature rate) takes the
-    previous configuration to it, bit for bit (the step the planner took)."""
-    tr = settled.trajectory
+def test_trajectory_velocities_integrate_to_the_next_sample(sym):
+    """With the paper's held rate (``integrator = "euler"``), each sample's velocity (the
+    parent's map applied to the edge's feature rate) takes the previous configuration to it, bit
+    for bit (the step the planner took). RK4 plans: tests/test_continuous_motion.py."""
+    res = _plan(sym, goal_bias_period=2, max_iterations=400, integrator="euler")
+    assert res.success, res.outcome.reason
+    tr = res.trajectory
     robot = sym.robot
     for k in range(1, len(tr)):
         np.testing.assert_array_equal(robot.integrate(tr.q[k - 1], tr.v[k], tr.dt), tr.q[k])
