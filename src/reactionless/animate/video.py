@@ -232,7 +232,13 @@ def _encode(images: list[np.ndarray], path: Path, ext: str, fps: int) -> None:
     os.close(fd)
     try:
         if ext == ".mp4":
-            import imageio_ffmpeg
+            try:
+                import imageio_ffmpeg
+            except ImportError:
+                raise ReactionlessError(
+                    f"--video {path.name}: MP4 needs `pip install '.[video]'` "
+                    "(imageio-ffmpeg); or write a .gif"
+                ) from None
 
             h, w = images[0].shape[:2]
             writer = imageio_ffmpeg.write_frames(
