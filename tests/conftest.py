@@ -62,6 +62,26 @@ def wait_until(predicate, what: str, timeout: float = PATIENCE, proc=None) -> No
         time.sleep(0.05)
 
 
+def interrupt_when(proc, predicate, what: str, timeout: float = 120) -> str:
+    """Wait until ``predicate()`` (an event such as a first row written), send SIGINT to
+    ``proc``, and return its stderr. Asserts the interrupted exit: code 130, an "interrupted"
+    line, no traceback. ``timeout`` bounds the exit after the signal: exiting within it while
+    work is left means the workers were stopped, not waited for."""
+    import signal
+
+    try:
+        wait_until(predicate, what, proc=proc)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    return err
+
+
 def wait_for_line(proc, text: str, timeout: float = PATIENCE) -> list[str]:
     """Read ``proc``'s stderr (a text pipe) until a line containing ``text``; returns the lines
     read. The process is killed after ``timeout`` seconds (the test then fails)."""

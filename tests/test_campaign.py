@@ -11,14 +11,13 @@ import dataclasses
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from conftest import wait_until
+from conftest import interrupt_when
 from reactionless.campaign import (
     TIMING_COLUMNS,
     ResultsFile,
@@ -521,18 +520,9 @@ def test_sigint_keeps_finished_rows_and_exits_130(tmp_path):
         text=True,
         env=os.environ | {"PYTHONWARNINGS": "ignore"},
     )
-    try:
-        wait_until(lambda: out.exists() and len(rows(out)) >= 1, "first row", proc=proc)
-        proc.send_signal(signal.SIGINT)
-        # 40 runs of ~1 s each (far longer on a loaded machine) are left: exiting well within
-        # the timeout, with rows missing, means the workers were stopped, not waited for
-        _, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 130, err
-    assert "interrupted" in err and "Traceback" not in err
+    # 40 runs of ~1 s each (far longer on a loaded machine) are left: exiting well within the
+    # timeout, with rows missing, means the workers were stopped, not waited for
+    interrupt_when(proc, lambda: out.exists() and len(rows(out)) >= 1, "first row")
     done = rows(out)
     assert 1 <= len(done) < 40
     keys = [r["run_key"] for r in done]

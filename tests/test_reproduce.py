@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 from dataclasses import replace
@@ -14,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from conftest import wait_until
+from conftest import interrupt_when
 from reactionless.campaign import CameraFigures, RunRow, read_rows
 from reactionless.cli import main
 from reactionless.errors import OptionsError
@@ -304,18 +303,9 @@ def test_reproduce_interrupted_keeps_what_is_done(tmp_path):
         env=os.environ | {"PYTHONWARNINGS": "ignore"},
     )
     csv_path = out / "runs.csv"
-    try:
-        # the event: a finished run's row is in the file
-        wait_until(lambda: csv_path.exists() and len(read_rows(csv_path)) >= 1, "row", proc=proc)
-        proc.send_signal(signal.SIGINT)
-        # 200 runs are left: exiting within the timeout means the worker was stopped
-        _, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 130, err
-    assert "interrupted" in err and "Traceback" not in err
+    # the event: a finished run's row is in the file; 200 runs are left, so exiting within the
+    # timeout means the worker was stopped
+    interrupt_when(proc, lambda: csv_path.exists() and len(read_rows(csv_path)) >= 1, "row")
     done = read_rows(csv_path)
     assert 1 <= len(done) < 201
     assert (out / "table.md").exists() and (out / "results.json").exists()

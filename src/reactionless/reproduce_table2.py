@@ -112,9 +112,11 @@ def _table_md(rows: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
         )
     L += [
         "",
-        "The *executed* drift is what the robot does when it holds each sample's joint rates over "
-        "the interval while the base follows momentum conservation continuously (fourth-order "
-        "Magnus re-simulation, `reactionless.execute`).",
+        "The *executed* drift is what the robot does between the samples while the base follows "
+        "momentum conservation continuously (fourth-order Magnus re-simulation, "
+        "`reactionless.execute`): for version-2 (RK4) plans the joints follow the plan file's "
+        "cubic Hermite through the samples and their rates at both ends of each interval; for "
+        "Euler plans each sample's joint rates are held over its interval (docs/plan-file.md).",
         "",
     ]
     return L
