@@ -129,13 +129,16 @@ def test_substeps_reduce_the_executed_drift():
 def test_table2_suite_is_a_campaign_spec_with_the_table_ii_rows():
     spec = load_suite("table2", seeds=2)
     assert ROWS == tuple(suite_rows(spec)) and len(ROWS) == 5
-    assert set(spec.experiments) >= {"table", "no_direction", "integrated", "remedy", "direct"}
-    for exp in ("table", "no_direction", "integrated", "remedy"):
+    assert set(spec.experiments) >= {"table", "no_direction", "integrated", "euler", "direct"}
+    for exp in ("table", "no_direction", "integrated", "euler"):
         got = sorted((r.scenario, r.features, r.seed) for r in spec.runs if r.experiment == exp)
         assert got == sorted((n, f, s) for n, f in ROWS for s in (0, 1))
     direct = [r for r in spec.runs if r.kind == "direct"]
     assert direct and all(r.seed == 0 for r in direct)
-    assert {r.options["substeps"] for r in spec.runs if r.experiment == "remedy"} == {4}
+    assert {r.options["integrator"] for r in spec.runs if r.experiment == "euler"} == {"euler"}
+    assert all(
+        r.options.get("integrator", "rk4") == "rk4" for r in spec.runs if r.experiment == "table"
+    )
     off = [r for r in spec.runs if r.experiment == "singularity_off"]
     assert off and all(r.options["mu_min"] == 0.0 and "extra" in r.tags for r in off)
     # --rows and --no-extras
@@ -240,9 +243,9 @@ def test_reproduce_two_seeds_fastest_row(tmp_path, capsys):
     assert len(done) == 2 * 4 + 1  # 4 experiments x 2 seeds, one direct run
     assert sorted({r.experiment for r in done}) == [
         "direct",
+        "euler",
         "integrated",
         "no_direction",
-        "remedy",
         "table",
     ]
     for f in ("table.md", "results.md", "results.json", "fig5_direction_ablation.png"):

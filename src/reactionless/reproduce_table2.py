@@ -23,8 +23,6 @@ from reactionless.reproduce_table2_figures import fig5, fig7, fig_direct_vs_plan
 __all__ = ["PAPER", "SECTIONS", "TITLE", "intro", "passed"]
 
 TITLE = "Results: Table II over seeds, ablations, baseline, executed motion"
-#: substeps of the remedy experiment (the spec's ``remedy`` options)
-REMEDY_SUBSTEPS = 4
 
 
 def intro(ctx: ReportContext) -> list[str]:
@@ -317,15 +315,21 @@ def _feature_update_md(entries: list[dict[str, Any]], ctx: ReportContext) -> lis
 
 def _executed_md(entries: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
     L = [
-        f"## Executed base reaction, and the remedy (`substeps = {REMEDY_SUBSTEPS}`)",
+        "## Executed base reaction: the fourth-order step (ours) versus the paper's Euler step",
         "",
-        "| nature | feat. | executed attitude drift [rad]: default median (max) | remedy median "
-        "(max) | executed final feature error [px]: default | remedy | nodes without settling "
-        "default / remedy |",
+        'The scenarios\' planner (`integrator = "rk4"`, the default of every preset) against '
+        "the same planner with `integrator = \"euler\"` (the paper's step: each node's joint "
+        "rates held over the step). The executed drift is the base attitude change of the "
+        "re-simulated motion between the samples (`reactionless.execute`); `verify` bounds it "
+        "by 1e-9 rad for fourth-order (version-2) plans and by 1e-4 rad for Euler plans.",
+        "",
+        "| nature | feat. | executed attitude drift [rad]: rk4 median (max) | euler median "
+        "(max) | executed final feature error [px]: rk4 | euler | nodes without settling "
+        "rk4 / euler |",
         "|---|---|---|---|---|---|---|",
     ]
     for e in entries:
-        d, r = e["default"], e["remedy"]
+        d, r = e["rk4"], e["euler"]
         L.append(
             f"| {e['nature']} | {e['features']} | {fmt(d['executed_attitude_drift_rad_median'])} "
             f"({fmt(d['executed_attitude_drift_rad_max'])}) | "
@@ -349,5 +353,5 @@ SECTIONS = (
         lambda rows: _versus(rows, "integrated", "measured", "integrated"),
         _feature_update_md,
     ),
-    Section("executed", lambda rows: _versus(rows, "remedy", "default", "remedy"), _executed_md),
+    Section("executed", lambda rows: _versus(rows, "euler", "rk4", "euler"), _executed_md),
 )

@@ -31,8 +31,9 @@ def register(sub) -> None:
         description="Run a shipped campaign suite and write its report. The default suite, "
         "table2, runs the five Table II rows over N seeds, the direction-criterion and "
         "singularity ablations, the direct-servo baseline, the feature-update comparison and the "
-        "executed-drift remedy, verifying every run; it writes runs.csv, table.md, results.md, "
-        "results.json and figures. Exit 0 when every Table II row succeeds in >= 95 % of seeds. "
+        "fourth-order versus Euler executed drift, verifying every run; it writes runs.csv, "
+        "table.md, results.md, results.json and figures. Exit 0 when every Table II row "
+        "succeeds in >= 95 % of seeds. "
         "The hard suite runs the 15 hard goals (docs/hard.md): direct servo, planner, paper "
         "preset and ablations; exit 0 when the planner is verified on >= 95 % of every "
         "scenario's seeds.",
