@@ -63,9 +63,10 @@ def _features(v: Any, key: str, fail) -> list[int]:
     if not vals:
         raise fail(key, "expected 6, 10 or a list of them, got an empty list")
     for i, n in enumerate(vals):
-        if not _is_int(n) or n not in (6, 10):
+        # 3 or 5 per camera (6 or 10 for two cameras): the scenario checks its own cameras
+        if not _is_int(n) or n < 3 or (n % 3 and n % 5):
             where = f"{key}[{i}]" if isinstance(v, list) else key
-            raise fail(where, f"expected 6 or 10, got {n!r}")
+            raise fail(where, f"expected 6 or 10 (3 or 5 per camera), got {n!r}")
     if len(set(vals)) != len(vals):
         raise fail(key, f"duplicate feature counts in {vals}")
     return vals

@@ -70,10 +70,10 @@ def scenario_arguments(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument(
         "--features",
         type=int,
-        choices=[6, 10],
         default=None,
-        help="6 (centroid and area per camera) or 10 (plus one corner); "
-        "default: the scenario's, else 6",
+        metavar="N",
+        help="features in all: 3 per camera (centroid and area) or 5 (plus one corner), "
+        "so 6 or 10 for two cameras; default: the scenario's",
     )
     p.add_argument(
         "--seed", type=int, default=0, help="random seed (default 0); same seed, same plan"
@@ -121,10 +121,7 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
     sc = load_scenario(args.scenario, features=args.features)
     opts = sc.options
     if args.preset is not None:  # the preset first, the file's other keys over it
-        from reactionless.planner import PlannerOptions
-
-        table = {k: v for k, v in sc.data.get("planner", {}).items() if k != "preset"}
-        opts = PlannerOptions.from_dict(table, preset=args.preset)
+        opts = sc.options_with_preset(args.preset)
     over = {}
     if args.max_iterations is not None:
         over["max_iterations"] = args.max_iterations

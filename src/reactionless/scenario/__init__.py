@@ -86,7 +86,8 @@ def scenario_text(name_or_path: str) -> tuple[str, str, Path | None]:
 
 
 def load_scenario(name_or_path: str, features: int | None = None) -> Scenario:
-    """Load and validate a scenario; ``features`` (6 or 10) overrides the file's count.
+    """Load and validate a scenario; ``features`` (3 or 5 per camera: 6 or 10 for two cameras)
+    overrides the file's count.
 
     Raises:
         ScenarioError: one line naming the file, the key and what was expected.
@@ -112,8 +113,12 @@ def scenario_from_dict(
     Raises:
         ScenarioError: one line naming the source, the key and what was expected.
     """
-    if features is not None and (isinstance(features, bool) or features not in (6, 10)):
-        raise ScenarioError(f"{source}: features: expected 6 or 10, got {features!r}")
+    if features is not None and (
+        isinstance(features, bool) or not isinstance(features, int) or features < 1
+    ):
+        raise ScenarioError(
+            f"{source}: features: expected 3 or 5 per camera (6 or 10 for two), got {features!r}"
+        )
     folder = Path(folder) if folder is not None else None
     try:
         # overflow in user numbers becomes inf/nan, which the checks below report

@@ -7,7 +7,7 @@ cameras' frames), cameras and targets, features (per camera), law, planner, init
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +22,14 @@ from reactionless.scenario.robot_section import robot_section
 from reactionless.scenario.states import desired_section, initial_section
 from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
 from reactionless.vision import FeatureSpec
+
+
+#: The ``[planner]`` key of the relative singularity bound (a scenario key, resolved at load).
+RELATIVE = "mu_min_relative"
+#: ``mu_min`` as a fraction of ``mu`` at the start, for a robot other than a built-in one when
+#: the file gives no bound (docs/robots.md): Table II's ``1e5`` is 0.27 of the built-in robot's
+#: ``mu`` at the symmetric start (3.75e5), so a quarter keeps a comparable margin on any robot.
+DEFAULT_MU_MIN_RELATIVE = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +76,16 @@ class Scenario:
     def system(self) -> EyeInHandSystem:
         return EyeInHandSystem(self.robot, self.mounts, self.specs, self.law)
 
+    def options_with_preset(self, preset: str) -> PlannerOptions:
+        """The planner options of preset ``preset`` under the file's other ``[planner]`` keys,
+        with the singularity bound this scenario resolved (``mu_min`` or its relative form)."""
+        table = {
+            k: v for k, v in self.data.get("planner", {}).items() if k not in ("preset", RELATIVE)
+        }
+        return replace(
+            PlannerOptions.from_dict(table, preset=preset), mu_min=self.options.mu_min
+        )
+
 
 def build(data: dict, where: str, folder: Path | None, features: int | None) -> Scenario:
     """The scenario of ``data`` (parsed TOML); ``where`` names it in messages, ``folder``
@@ -84,9 +102,11 @@ def build(data: dict, where: str, folder: Path | None, features: int | None) -> 
     capacity = EyeInHandSystem.feature_capacity(robot)
     specs = camera_features(c, data.get("features", {}), cams, mounts, features, capacity)
     law = law_section(c, data.get("law", {}))
-    options = planner_section(c, data.get("planner", {}))
+    options, relative = planner_section(c, data.get("planner", {}), "builtin" in data["robot"])
     system = EyeInHandSystem(robot, mounts, specs, law)
-    q_init = initial_section(c, data["initial"], robot, robot_label, system, options)
+    q_init, options = initial_section(
+        c, data["initial"], robot, robot_label, system, options, relative
+    )
     desired_theta, s_d = desired_section(c, data["desired"], robot, robot_label, system, q_init)
     return Scenario(
         name=name,
@@ -116,9 +136,31 @@ def law_section(c: Fields, table: Any) -> ReactionlessLaw:
         raise c.fail("law", one_line(exc)) from exc
 
 
-def planner_section(c: Fields, table: Any) -> PlannerOptions:
-    """``[planner]`` over the defaults; each bad option is reported under its own key."""
-    pt = c.table(table, "planner", tuple(f.name for f in fields(PlannerOptions)))
+def planner_section(
+    c: Fields, table: Any, builtin: bool = True
+) -> tuple[PlannerOptions, float | None]:
+    """``[planner]`` over the defaults, and the relative singularity bound: ``(options,
+    mu_min_relative)``; each bad option is reported under its own key.
+
+    ``mu_min_relative`` (a scenario key, not a planner option) sets ``mu_min`` to that fraction
+    of ``mu`` at the start (:func:`~reactionless.scenario.states.initial_section` resolves it).
+    A file that gives neither ``mu_min`` nor ``mu_min_relative`` keeps ``mu_min = 1e5`` (kg m^2)^3
+    on a ``builtin`` robot (Table II) and gets :data:`DEFAULT_MU_MIN_RELATIVE` on any other
+    robot, whose ``mu`` has its own scale (docs/robots.md, "The singularity bound").
+    """
+    pt = dict(c.table(table, "planner", (*(f.name for f in fields(PlannerOptions)), RELATIVE)))
+    relative = None
+    if RELATIVE in pt:
+        if "mu_min" in pt:
+            raise c.fail(f"planner.{RELATIVE}", "give either mu_min or mu_min_relative, not both")
+        relative = c.number(pt.pop(RELATIVE), f"planner.{RELATIVE}")
+        if not 0.0 <= relative < 1.0:
+            raise c.fail(
+                f"planner.{RELATIVE}",
+                f"expected a fraction of mu at the start in [0, 1), got {relative:g}",
+            )
+    elif "mu_min" not in pt and not builtin:
+        relative = DEFAULT_MU_MIN_RELATIVE
     for k, v in pt.items():
         key = f"planner.{k}"
         if isinstance(v, float) and not math.isfinite(v) and not (k == "time_limit" and v > 0):
@@ -134,6 +176,6 @@ def planner_section(c: Fields, table: Any) -> PlannerOptions:
             raise c.fail(key, f"invalid value {show(v)}") from exc
     try:
         # a table naming no preset starts from the default preset (docs/planner.md, Presets)
-        return PlannerOptions.from_dict({"preset": DEFAULT_PRESET, **pt})
+        return PlannerOptions.from_dict({"preset": DEFAULT_PRESET, **pt}), relative
     except ReactionlessError as exc:
         raise c.fail("planner", one_line(exc)) from exc

@@ -74,10 +74,11 @@ def camera_features(
     - A camera's own list, ``features = ["centroid", "area"(, "orientation")(, "corner")]`` in
       its ``[[cameras]]`` table (with ``corner = i``, default ``[features].corner`` or 0), sets
       its features; it overrides ``[features].count``.
-    - A camera without a list gets its share of ``[features].count`` (6 or 10 in all, split
-      evenly into 3 ``[xg, yg, a]`` or 5 with corner ``[features].corner``), as in files written
-      before per-camera lists existed; without ``count`` either, ``["centroid", "area"]``.
-    - ``count`` (the command line's ``--features``, 6 or 10) overrides the file: every camera
+    - A camera without a list gets its share of ``[features].count``: the count is the total
+      over the N cameras, 3N (``[xg, yg, a]`` each) or 5N (plus corner ``[features].corner``),
+      so 6 or 10 for two cameras as in files written before per-camera lists existed, 3 or 5
+      for one camera; without ``count`` either, ``["centroid", "area"]``.
+    - ``count`` (the command line's ``--features``, 3N or 5N) overrides the file: every camera
       gets its share of it, lists or not.
 
     The total must fit the reactionless null space, ``capacity`` features
@@ -89,19 +90,23 @@ def camera_features(
     default_corner = c.integer(ft.get("corner", 0), "features.corner", 0)
     override = count is not None  # --features: every camera its share, lists or not
     listed = not override and any("features" in cam for cam in cams)
+    n_cams = len(cams)
+    allowed = (3 * n_cams, 5 * n_cams)
+    key = "--features" if override else "features.count"
     if count is None and "count" in ft:
         count = ft["count"]
-        if isinstance(count, bool) or not isinstance(count, int) or count not in (6, 10):
-            raise c.fail("features.count", f"expected 6 or 10, got {show(count)}")
-    share: FeatureSpec | None = FeatureSpec()
+    if count is not None and (
+        isinstance(count, bool) or not isinstance(count, int) or count not in allowed
+    ):
+        raise c.fail(
+            key,
+            f"expected {allowed[0]} or {allowed[1]} (3 or 5 features per camera, "
+            f"{n_cams} camera(s)), got {show(count)}; or give each [[cameras]] its own "
+            "features = [...]",
+        )
+    share = FeatureSpec()
     if count is not None:
-        per_cam, rem = divmod(int(count), len(cams))
-        share = FeatureSpec(None if per_cam == 3 else default_corner) if per_cam in (3, 5) else None
-        if (rem or share is None) and not (listed and all("features" in cam for cam in cams)):
-            raise c.fail(
-                "features.count",
-                f"{count} features do not split into 3 or 5 per camera over {len(cams)} camera(s)",
-            )
+        share = FeatureSpec(None if count == allowed[0] else default_corner)
     specs = []
     for i, (cam, m) in enumerate(zip(cams, mounts, strict=True)):
         key = f"cameras[{i}]"
@@ -120,7 +125,6 @@ def camera_features(
                 raise c.fail(f"{key}.features", one_line(exc)) from exc
             corner_key = f"{key}.corner" if "corner" in cam else "features.corner"
         else:
-            assert share is not None
             spec = share
             if "corner" in cam and not override:
                 raise c.fail(

@@ -7,6 +7,7 @@ reactionless law regular); the desired image must be one the cameras can show.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -26,8 +27,11 @@ def initial_section(
     robot_label: str,
     system: EyeInHandSystem,
     options: PlannerOptions,
-) -> np.ndarray:
-    """The initial configuration (Pinocchio form, at rest), checked to be a valid planner node."""
+    mu_min_relative: float | None = None,
+) -> tuple[np.ndarray, PlannerOptions]:
+    """The initial configuration (Pinocchio form, at rest), checked to be a valid planner node,
+    and the options with ``mu_min`` resolved: ``mu_min_relative`` times ``mu`` at the start
+    when given, else as they are."""
     n = robot.n_joints
     of_robot = f" (one per joint of {robot_label}, which has {n})"
     it = c.table(table, "initial", INITIAL_KEYS, ("joint_positions",))
@@ -45,8 +49,12 @@ def initial_section(
         q_init = robot.configuration(theta0, p0, quat0)
     except ReactionlessError as exc:
         raise c.fail("initial", one_line(exc)) from exc
+    if mu_min_relative is not None:
+        mu0 = _evaluate(c, system, q_init, "initial", "at the start").mu
+        if np.isfinite(mu0):
+            options = replace(options, mu_min=float(mu_min_relative * mu0))
     _check_start(c, system, q_init, options)
-    return q_init
+    return q_init, options
 
 
 def _check_start(
