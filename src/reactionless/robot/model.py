@@ -3,9 +3,12 @@
 Conventions (Pinocchio's, used everywhere inside the library):
 
 - configuration ``q`` (``nq = 7 + n``): base position [m] in the world frame, base orientation
-  quaternion ``[x, y, z, w]`` (world from base), then the ``n`` joint angles [rad];
+  quaternion ``[x, y, z, w]`` (world from base), then the ``n`` joint positions: angles [rad]
+  of revolute and continuous joints (continuous ones unwrapped: :mod:`reactionless.robot.urdf`),
+  offsets [m] of prismatic joints;
 - velocity ``v`` (``nv = 6 + n``): base twist ``[v; w]`` (linear velocity of the base origin
-  [m/s], angular velocity [rad/s]) **expressed in the base frame**, then joint rates [rad/s];
+  [m/s], angular velocity [rad/s]) **expressed in the base frame**, then joint rates [rad/s]
+  ([m/s] for prismatic joints);
 - a camera twist is the LOCAL frame velocity ``[v; w]`` of the camera frame, in the camera frame.
 
 Everything starts at rest with zero momentum and no external force, so the momentum stays zero:
@@ -34,6 +37,7 @@ from reactionless.errors import (
     native_stderr,
     one_line,
 )
+from reactionless.robot.urdf import UNBOUNDED, as_revolute
 
 __all__ = ["FreeFloatingRobot", "RobotState", "BUILTIN_VARIANTS", "DUAL_ARM_CAMERAS"]
 
@@ -119,14 +123,21 @@ class FreeFloatingRobot:
     """
 
     def __init__(self, urdf_text: str, camera_frames: Sequence[str], name: str | None = None):
+        # continuous joints: unbounded revolute ones, so q holds unwrapped angles (robot.urdf)
+        text, continuous = as_revolute(urdf_text)
         try:
             with native_stderr() as native:  # the C++ parser prints its errors on fd 2
-                model = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
+                model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
         except (RuntimeError, ValueError) as exc:
             first = native_reason(native) or one_line(exc)
             raise ModelError(f"cannot parse URDF: {first}") from exc
         if model.nq != model.nv + 1:
-            raise ModelError("only revolute and prismatic joints are supported below the root")
+            raise ModelError(
+                "only revolute, continuous and prismatic joints are supported below the root"
+            )
+        _unbound(model, continuous)
+        #: names of the URDF's continuous joints (unbounded angles [rad], never wrapped)
+        self.continuous_joints: tuple[str, ...] = continuous
         self.urdf = urdf_text
         self.name = name or model.name
         self.model = model
@@ -334,6 +345,22 @@ class FreeFloatingRobot:
             f"FreeFloatingRobot({self.name!r}, joints={self.n_joints}, "
             f"cameras={list(self.camera_frames)}, mass={self.total_mass:.3f} kg)"
         )
+
+
+def _unbound(model: pin.Model, joints: Sequence[str]) -> None:
+    """Lift the placeholder limits of :func:`as_revolute` to ``+-inf`` (position, and the rate
+    where the URDF gave none) for the named joints of ``model``."""
+    if not joints:
+        return
+    lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+    vel = model.velocityLimit.copy()
+    for name in joints:
+        jid = model.getJointId(name)
+        iq, iv = model.idx_qs[jid], model.idx_vs[jid]
+        lo[iq], hi[iq] = -np.inf, np.inf
+        if vel[iv] >= UNBOUNDED:
+            vel[iv] = np.inf
+    model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit = lo, hi, vel
 
 
 def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -57,8 +57,10 @@ def scenario_text(name_or_path: str) -> tuple[str, str, Path | None]:
     if name_or_path in builtin_scenarios() or any(
         name_or_path in builtin_scenarios(s) for s in SUITES
     ):
-        text = (resources.files("reactionless") / "scenarios" / f"{name_or_path}.toml").read_text()
-        return text, f"builtin:{name_or_path}", None
+        path = resources.files("reactionless") / "scenarios" / f"{name_or_path}.toml"
+        # the package folder resolves a shipped scenario's robot SPEC (scenarios/robots/)
+        folder = Path(str(path)).parent
+        return path.read_text(), f"builtin:{name_or_path}", folder if folder.is_dir() else None
     p = Path(name_or_path)
     if not p.suffix and not p.exists():
         close = difflib.get_close_matches(name_or_path, builtin_scenarios(), n=1)

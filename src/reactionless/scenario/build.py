@@ -23,7 +23,6 @@ from reactionless.scenario.states import desired_section, initial_section
 from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
 from reactionless.vision import FeatureSpec
 
-
 #: The ``[planner]`` key of the relative singularity bound (a scenario key, resolved at load).
 RELATIVE = "mu_min_relative"
 #: ``mu_min`` as a fraction of ``mu`` at the start, for a robot other than a built-in one when
@@ -82,9 +81,7 @@ class Scenario:
         table = {
             k: v for k, v in self.data.get("planner", {}).items() if k not in ("preset", RELATIVE)
         }
-        return replace(
-            PlannerOptions.from_dict(table, preset=preset), mu_min=self.options.mu_min
-        )
+        return replace(PlannerOptions.from_dict(table, preset=preset), mu_min=self.options.mu_min)
 
 
 def build(data: dict, where: str, folder: Path | None, features: int | None) -> Scenario:

@@ -28,7 +28,7 @@ TOP_KEYS = (
     "planner",
     "law",
 )
-ROBOT_KEYS = ("builtin", "urdf")
+ROBOT_KEYS = ("builtin", "urdf", "spec")
 FEATURE_KEYS = ("count", "corner")
 CAMERA_KEYS = (
     "name",
@@ -49,7 +49,7 @@ DESIRED_KEYS = ("joint_positions", "features")
 LAW_KEYS = ("rtol", "damping")
 
 REQUIRED = {
-    "robot": "a table [robot] with 'builtin' or 'urdf'",
+    "robot": "a table [robot] with 'builtin', 'urdf' or 'spec'",
     "cameras": "one [[cameras]] table per camera",
     "initial": "a table [initial] with joint_positions",
     "desired": "a table [desired] with 'joint_positions' or 'features'",
@@ -121,9 +121,7 @@ class Fields:
 
     def string(self, v: Any, key: str, empty: bool = False) -> str:
         if not isinstance(v, str) or (not v and not empty):
-            raise self.fail(
-                key, f"expected a{'' if empty else ' non-empty'} string, got {show(v)}"
-            )
+            raise self.fail(key, f"expected a{'' if empty else ' non-empty'} string, got {show(v)}")
         return v
 
 

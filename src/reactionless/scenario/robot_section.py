@@ -1,4 +1,5 @@
-"""The ``[robot]`` section: a built-in variant or a URDF file, with the cameras' frames."""
+"""The ``[robot]`` section: a built-in variant, a URDF file or a robot SPEC, with the cameras'
+frames."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from reactionless.errors import (
     one_line,
 )
 from reactionless.robot import BUILTIN_VARIANTS, FreeFloatingRobot
+from reactionless.robot.builder import load_robot_spec
 from reactionless.scenario.fields import ROBOT_KEYS, Fields
 
 
@@ -23,13 +25,17 @@ def robot_section(
     """The robot of ``[robot]`` with the cameras' ``frames`` (camera order), and how messages
     name it. ``folder`` resolves a relative ``urdf`` path; errors name the key at fault."""
     rt = c.table(table, "robot", ROBOT_KEYS)
-    if ("builtin" in rt) == ("urdf" in rt):
+    if sum(k in rt for k in ROBOT_KEYS) != 1:
         raise c.fail(
-            "robot", "give exactly one of 'builtin' (table1 | physical) or 'urdf' (a path)"
+            "robot",
+            "give exactly one of 'builtin' (table1 | physical), 'urdf' (a path) or 'spec' "
+            "(a robot SPEC for reactionless robot build)",
         )
     try:
         if "builtin" in rt:
             return _builtin(c, rt["builtin"], frames)
+        if "spec" in rt:
+            return _spec(c, rt["spec"], frames, folder)
         written = c.string(rt["urdf"], "robot.urdf")
         upath = Path(written)
         if not upath.is_absolute() and folder is not None:
@@ -53,6 +59,25 @@ def robot_section(
         raise
     except ReactionlessError as exc:
         raise c.fail("robot", one_line(exc)) from exc
+
+
+def _spec(
+    c: Fields, value: object, frames: list[str], folder: Path | None
+) -> tuple[FreeFloatingRobot, str]:
+    """The robot a SPEC builds (:mod:`reactionless.robot.builder`), at load time, so that its
+    arm meshes stay where their package is installed."""
+    written = c.string(value, "robot.spec")
+    path = Path(written)
+    if not path.is_absolute() and folder is not None:
+        path = folder / path
+    if not path.is_file():
+        where = " (relative to the scenario file)" if folder else ""
+        raise c.fail("robot.spec", f"no robot SPEC file {written!r}{where}")
+    try:
+        built = load_robot_spec(path)
+    except ReactionlessError as exc:
+        raise c.fail("robot.spec", one_line(exc)) from exc
+    return FreeFloatingRobot(built.urdf, frames, name=built.name), f"the robot SPEC {written!r}"
 
 
 def _builtin(c: Fields, value: object, frames: list[str]) -> tuple[FreeFloatingRobot, str]:

@@ -134,8 +134,7 @@ def _desired_image_error(c: Fields, system: EyeInHandSystem, s_d: np.ndarray) ->
         if not cam.contains(np.array([[xg, yg]]))[0]:
             raise c.fail(
                 f"desired.features[{o}:{o + 2}]",
-                f"{who}: centroid ({xg:g}, {yg:g}) px outside the {cam.width} x {cam.height} "
-                "image",
+                f"{who}: centroid ({xg:g}, {yg:g}) px outside the {cam.width} x {cam.height} image",
             )
         if not a > 0:
             raise c.fail(
