@@ -348,7 +348,7 @@ CASES: list[Case] = [
     Case(
         "unknown-key-line-break",
         S,
-        "a quoted key holding a line break (`\"a\\nb\" = 1`) in the first `[[cameras]]`",
+        'a quoted key holding a line break (`"a\\nb" = 1`) in the first `[[cameras]]`',
         E + 'bad.toml: cameras[0]."a\\nb": unknown key; expected one of name, frame, fx, fy, cx, '
         "cy, width, height, target, features, corner",
         scenario_edit(("fx = 800.0", '"a\\nb" = 1\nfx = 800.0')),

@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import os
 import xml.etree.ElementTree as ET
+from collections import Counter
 from importlib import metadata
 from pathlib import Path
 
@@ -109,7 +110,7 @@ def import_arm(
         raise ModelError(f"arm URDF {str(path)!r}: the root element is <{root.tag}>, not <robot>")
     links = {str(e.get("name")): e for e in root.findall("link")}
     joints = root.findall("joint")
-    parent_of = {str(j.find("child").get("link")): j for j in joints if j.find("child") is not None}
+    parent_of = {_ref(j, "child"): j for j in joints}
     roots = [n for n in links if n not in parent_of]
     if len(roots) != 1:
         raise ModelError(f"arm URDF {str(path)!r}: expected one root link, found {roots}")
@@ -119,7 +120,7 @@ def import_arm(
     while link in parent_of:
         j = parent_of[link]
         chain_joints.append(j)
-        link = str(j.find("parent").get("link"))
+        link = _ref(j, "parent")
     on_chain = {id(j) for j in chain_joints}
     notes: list[str] = []
     names = {str(j.get("name")) for j in joints} | set(links)
@@ -135,12 +136,9 @@ def import_arm(
         else:
             notes.append(_fix(j, end_effector))
     materials = {str(m.get("name")) for m in root.findall("material")}
-    kept = []
-    for e in root:
-        if e.tag not in ("link", "joint", "material"):
-            notes.append(f"dropped <{e.tag}> {e.get('name') or ''}".rstrip())
-            continue
-        kept.append(e)
+    kept = [e for e in root if e.tag in ("link", "joint", "material")]
+    dropped = Counter(str(e.tag) for e in root if e.tag not in ("link", "joint", "material"))
+    notes += [f"dropped {n} <{tag}> element(s)" for tag, n in sorted(dropped.items())]
     for e in kept:
         if e.get("name") in names or e.tag == "material":
             e.set("name", prefix + str(e.get("name")))
@@ -154,6 +152,14 @@ def import_arm(
         if e.tag == "link":
             notes += _meshes(e, path.parent, packages)
     return ImportedArm(prefix + roots[0], prefix + end_effector, kept, chain, notes)
+
+
+def _ref(joint: ET.Element, tag: str) -> str:
+    """The link a joint's ``<parent>`` or ``<child>`` names."""
+    el = joint.find(tag)
+    if el is None or not el.get("link"):
+        raise ModelError(f"joint {joint.get('name')!r} has no <{tag} link=...>")
+    return str(el.get("link"))
 
 
 def _fix(joint: ET.Element, tip: str) -> str:
@@ -193,7 +199,7 @@ def _fix(joint: ET.Element, tip: str) -> str:
 def _meshes(link: ET.Element, base: Path, packages: dict[str, list[Path]]) -> list[str]:
     """Resolve the link's mesh paths; replace or drop meshes of formats not everyone reads."""
     notes = []
-    readable = None
+    readable, mesh_file = None, ""
     for col in link.findall("collision"):
         mesh = col.find("geometry/mesh")
         if mesh is None:
@@ -201,7 +207,8 @@ def _meshes(link: ET.Element, base: Path, packages: dict[str, list[Path]]) -> li
         path = resolve_url(str(mesh.get("filename", "")), base, packages)
         if path.suffix.lower() in MESH_SUFFIXES:
             mesh.set("filename", str(path))
-            readable = readable if readable is not None else col
+            if readable is None:
+                readable, mesh_file = col, str(path)
         else:
             link.remove(col)
             notes.append(f"dropped collision mesh {path.name} of link {link.get('name')!r}")
@@ -223,6 +230,6 @@ def _meshes(link: ET.Element, base: Path, packages: dict[str, list[Path]]) -> li
         mat = vis.find("material")
         if mat is not None:
             new.append(mat)
-        shown = Path(str(readable.find("geometry/mesh").get("filename"))).name
+        shown = Path(mesh_file).name
         notes.append(f"visual {path.name} of link {link.get('name')!r} shown by {shown}")
     return notes

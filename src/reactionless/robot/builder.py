@@ -129,7 +129,10 @@ def build_robot(spec: dict, folder: Path | None = None, where: str = "<spec>") -
     arms = spec["arms"]
     if not isinstance(arms, list) or not arms:
         raise s.fail("arms", "expected one [[arms]] table per arm")
-    cameras, chains, notes, names = [], [], [], {base_link}
+    cameras: list[str] = []
+    chains: list[tuple[str, ...]] = []
+    notes: list[str] = []
+    names: set[tuple[str, str]] = {("link", base_link)}
     for k, arm in enumerate(arms):
         key = f"arms[{k}]"
         s.table(arm, key, ARM_KEYS, ("urdf", "end_effector", "camera"))
@@ -160,7 +163,7 @@ def build_robot(spec: dict, folder: Path | None = None, where: str = "<spec>") -
         cam = s.table(arm["camera"], f"{key}.camera", CAMERA_KEYS, ("name",))
         cname = s.name(cam["name"], f"{key}.camera.name")
         if ("link", cname) in names or cname in cameras:
-            raise s.fail(f"{key}.camera.name", f"{cname!r} is already a link name")
+            raise s.fail(f"{key}.camera.name", f"{cname!r} is already a link or camera name")
         cxyz = s.numbers(cam.get("xyz", [0.0, 0.0, 0.0]), f"{key}.camera.xyz", (3,))
         crpy = s.numbers(cam.get("rpy", [0.0, 0.0, 0.0]), f"{key}.camera.rpy", (3,))
         cmass = s.positive(cam.get("mass", 0.0), f"{key}.camera.mass", zero_ok=True)
