@@ -136,6 +136,44 @@ def urdf(*edits: tuple[str, str]) -> str:
 
 
 ROBOT_URDF = ('builtin = "table1"', 'urdf = "robot.urdf"')
+
+#: A one-joint arm and a robot SPEC mounting it on a 10 kg bus (the robot SPEC cases).
+ARM_URDF = """<robot name="arm"><link name="l0"/><link name="l1"><inertial><mass value="1"/>
+<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="l0"/><child link="l1"/><axis xyz="0 0 1"/>
+<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>
+"""
+SPEC = """[base]
+mass = 10.0
+size = [0.5, 0.5, 0.5]
+[[arms]]
+urdf = "arm.urdf"
+end_effector = "l1"
+camera = { name = "cam" }
+"""
+
+
+def _spec_case(folder: Path, arm: bool = True, edits: tuple = ()) -> list[str]:
+    """``robot build spec.toml`` with the SPEC edited; ``arm``: write the arm URDF."""
+    (folder / "spec.toml").write_text(edited(SPEC, *edits))
+    if arm:
+        (folder / "arm.urdf").write_text(ARM_URDF)
+    return ["robot", "build", "spec.toml", "--out", "robot.urdf"]
+
+
+def _ur5_scenario(folder: Path, *edits: tuple[str, str]) -> list[str]:
+    """The shipped ur5-single scenario with ``edits``, as ``ur5.toml`` beside its SPEC."""
+    from importlib import resources
+
+    root = resources.files("reactionless") / "scenarios"
+    (folder / "robots").mkdir()
+    (folder / "robots" / "ur5-single.toml").write_text(
+        (root / "robots" / "ur5-single.toml").read_text()
+    )
+    (folder / "ur5.toml").write_text(edited((root / "ur5-single.toml").read_text(), *edits))
+    return plan_args("ur5.toml")
+
+
 CAM1_TARGET = "re:^target = \\{ center = \\[6.732050807569, 3.982050807569, 0.0\\].*$"
 DESIRED = "re:^joint_positions = \\[0.03, .*$"
 INITIAL = "re:^joint_positions = \\[0.0, 0.523598775598, .*$"
@@ -280,6 +318,7 @@ def _mesh_visual(meta: dict) -> None:
 
 
 S, U, O, C, P = "Scenario file", "Robot (URDF)", "Planner options", "Command line", "Plan files"
+R = "Robot SPEC (`reactionless robot build`, `[robot] spec`)"
 E = "reactionless: error: "
 A = "Animation (`reactionless animate`)"
 
@@ -432,7 +471,8 @@ CASES: list[Case] = [
         "wrong-type-boolean",
         S,
         "`count = 6` → `count = true`",
-        E + "bad.toml: features.count: expected 6 or 10, got a boolean (true)",
+        E + "bad.toml: features.count: expected 6 or 10 (3 or 5 features per camera, 2 camera(s)), "
+        "got a boolean (true); or give each [[cameras]] its own features = [...]",
         scenario_edit(("count = 6", "count = true")),
     ),
     Case(
@@ -639,7 +679,8 @@ CASES: list[Case] = [
         "feature-count",
         S,
         "`count = 6` → `count = 8`",
-        E + "bad.toml: features.count: expected 6 or 10, got an integer (8)",
+        E + "bad.toml: features.count: expected 6 or 10 (3 or 5 features per camera, 2 camera(s)), "
+        "got an integer (8); or give each [[cameras]] its own features = [...]",
         scenario_edit(("count = 6", "count = 8")),
     ),
     Case(
@@ -710,9 +751,74 @@ CASES: list[Case] = [
         "feature-count-cli",
         C,
         "`plan --features 8`",
-        "reactionless plan: error: argument --features: invalid choice: 8 (choose from 6, 10)",
+        E + "builtin:symmetric: --features: expected 6 or 10 (3 or 5 features per camera, 2 "
+        "camera(s)), got an integer (8); or give each [[cameras]] its own features = [...]",
         args_only("plan", "--features", "8"),
-        varies_after="argument --features:",
+    ),
+    Case(
+        "feature-count-one-camera",
+        S,
+        "a one-camera scenario (the UR5 of `ur5-single`) with `count = 6`",
+        E + "ur5.toml: features.count: expected 3 or 5 (3 or 5 features per camera, 1 camera(s)), "
+        "got an integer (6); or give each [[cameras]] its own features = [...]",
+        lambda folder: _ur5_scenario(folder, ("count = 3", "count = 6")),
+    ),
+    Case(
+        "mu-min-both",
+        O,
+        "`[planner]` with both `mu_min = 1e5` and `mu_min_relative = 0.25`",
+        E + "bad.toml: planner.mu_min_relative: give either mu_min or mu_min_relative, not both",
+        scenario_edit(("mu_min = 1e5", "mu_min = 1e5\nmu_min_relative = 0.25")),
+    ),
+    Case(
+        "mu-min-relative-range",
+        O,
+        "`mu_min = 1e5` → `mu_min_relative = 1.5`",
+        E + "bad.toml: planner.mu_min_relative: expected a fraction of mu at the start in [0, 1), "
+        "got 1.5",
+        scenario_edit(("re:^mu_min = 1e5.*$", "mu_min_relative = 1.5")),
+    ),
+    # robot SPEC (reactionless robot build)
+    Case(
+        "spec-missing-arm",
+        R,
+        "`robot build spec.toml` whose arm URDF `arm.urdf` does not exist",
+        E + "spec.toml: arms[0].urdf: cannot read arm URDF: file 'arm.urdf' not found (relative "
+        "to the file that names it)",
+        lambda folder: _spec_case(folder, arm=False),
+    ),
+    Case(
+        "spec-unknown-link",
+        R,
+        '`robot build spec.toml` with `end_effector = "hand"`, a link the arm does not have',
+        E + "spec.toml: arms[0]: no link 'hand' in arm.urdf; its links are ['l0', 'l1']",
+        lambda folder: _spec_case(
+            folder, edits=(('end_effector = "l1"', 'end_effector = "hand"'),)
+        ),
+    ),
+    Case(
+        "spec-zero-mass",
+        R,
+        "`robot build spec.toml` with `mass = 0.0` for the bus",
+        E + "spec.toml: base.mass: expected a number > 0, got 0.0",
+        lambda folder: _spec_case(folder, edits=(("mass = 10.0", "mass = 0.0"),)),
+    ),
+    Case(
+        "spec-bad-inertia",
+        R,
+        "`robot build spec.toml` with `inertia = [1.0, 1.0, 5.0]` for the bus",
+        E + "spec.toml: base.inertia: not the inertia of a rigid body (positive definite, "
+        "principal moments I1 + I2 >= I3), eigenvalues 1, 1, 5",
+        lambda folder: _spec_case(
+            folder, edits=(("mass = 10.0", "mass = 10.0\ninertia = [1.0, 1.0, 5.0]"),)
+        ),
+    ),
+    Case(
+        "scenario-spec-missing",
+        R,
+        '`builtin = "table1"` → `spec = "robot.toml"`, no such file',
+        E + "bad.toml: robot.spec: no robot SPEC file 'robot.toml' (relative to the scenario file)",
+        scenario_edit(('builtin = "table1"', 'spec = "robot.toml"')),
     ),
     # robot (URDF)
     Case(

@@ -71,9 +71,10 @@ def resolve_url(url: str, base: Path, packages: dict[str, list[Path]]) -> Path:
                 return (r / rel).resolve()
         raise ModelError(f"{url!r}: no file {rel!r} in package {name!r} ({roots[0]})")
     path = Path(url[len("file://") :] if url.startswith("file://") else url)
+    if not (path if path.is_absolute() else base / path).exists():
+        where = "" if path.is_absolute() else " (relative to the file that names it)"
+        raise ModelError(f"file {url!r} not found{where}")
     path = path if path.is_absolute() else base / path
-    if not path.exists():
-        raise ModelError(f"file {url!r} not found ({path})")
     return path.resolve()
 
 
