@@ -4,6 +4,7 @@ the feature count over N cameras."""
 
 from __future__ import annotations
 
+import json
 import re
 import tomllib
 from importlib import metadata, resources
@@ -13,11 +14,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from reactionless.errors import ModelError
+from conftest import run_cli
+from reactionless.errors import ModelError, ScenarioError
 from reactionless.planfile import PlanFile
 from reactionless.planner import ImageSpaceRRT
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.builder import build_robot, load_robot_spec
+from reactionless.scenario import load_scenario, scenario_from_dict
 from reactionless.verify import verify_plan
 
 try:
@@ -273,3 +276,154 @@ def _plan_and_verify(sc, seed: int = 0):
     verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, sc.options, sc.data))
     assert verdict.passed, [c for c in verdict.checks if not c.passed]
     return res
+
+
+def _three_ur5(tmp_path: Path, roll0: float, roll_d: float) -> dict:
+    """Three UR5s (one SPEC, three copies of one arm URDF) on a 300 kg bus, one camera each;
+    arm 1's wrist 3 (the roll of its camera about the optical axis) made continuous, its camera
+    with the orientation feature (4 + 3 + 3 = 10 features of the 15 the 18 joints allow)."""
+    arms = [
+        {
+            "urdf": UR5,
+            "end_effector": "tool0",
+            "xyz": xyz,
+            "rpy": [0.0, 0.0, yaw],
+            "prefix": f"a{k + 1}_",
+            "camera": {"name": f"cam{k + 1}", "xyz": [0.0, 0.0, 0.03]},
+        }
+        for k, (xyz, yaw) in enumerate(
+            [([0.2, 0.0, 0.5], 0.0), ([0.0, 0.2, 0.5], np.pi / 2), ([0.0, -0.2, 0.5], -np.pi / 2)]
+        )
+    ]
+    spec = {"name": "three-ur5", "base": {"mass": 300.0, "size": [1.0, 1.0, 1.0]}, "arms": arms}
+    built = build_robot(spec, tmp_path)
+    text = built.urdf.replace(
+        '<joint name="a1_wrist_3_joint" type="revolute">',
+        '<joint name="a1_wrist_3_joint" type="continuous">',
+    )
+    assert text != built.urdf
+    (tmp_path / "three.urdf").write_text(text)
+    robot = FreeFloatingRobot(text, built.camera_frames)
+    arm = [0.0, -1.2, 1.6, -0.4, np.pi / 2, np.pi]
+    start = np.array(arm * 3)
+    start[5] = roll0
+    goal = start + np.array([0.03, -0.02, 0.02, 0.02, -0.02, 0.0] * 3)
+    goal[5] = roll_d
+    cams = []
+    for k, pose in enumerate(robot.camera_poses(robot.configuration(start))):
+        x, y, z = pose.rotation.T
+        cams.append(
+            {
+                "name": f"c{k + 1}",
+                "frame": f"cam{k + 1}",
+                "target": {
+                    "center": (pose.translation + 1.5 * z).tolist(),
+                    "normal": (-z).tolist(),
+                    "width": 0.5,
+                    "height": 0.3,
+                    "up": (-y).tolist(),
+                },
+            }
+        )
+    cams[0]["features"] = ["centroid", "area", "orientation"]
+    return {
+        "name": "three-ur5",
+        "robot": {"urdf": "three.urdf"},
+        "cameras": cams,
+        "initial": {"joint_positions": start.tolist()},
+        "desired": {"joint_positions": goal.tolist()},
+        "planner": {"max_iterations": 3000, "time_limit": 900.0},
+    }
+
+
+def _plan_and_verify(sc, seed: int = 0):
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=seed)
+    assert res.outcome.status == "success", res.outcome
+    verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, sc.options, sc.data))
+    assert verdict.passed, [c for c in verdict.checks if not c.passed]
+    return res
+
+
+@needs_erd
+def test_three_arm_plan_turns_a_continuous_joint_through_pi_and_verifies(tmp_path):
+    data = _three_ur5(tmp_path, np.pi - 0.1, np.pi + 0.1)
+    sc = scenario_from_dict(data, "three.toml", tmp_path)
+    assert len(sc.mounts) == 3 and sc.n_features == 10 and sc.robot.n_joints == 18
+    assert sc.robot.continuous_joints == ("a1_wrist_3_joint",)
+    res = _plan_and_verify(sc)
+    roll = res.trajectory.q[:, 7 + 5]
+    assert roll[0] < np.pi < roll[-1]  # the unwrapped angle passes +pi
+    assert roll[-1] == pytest.approx(np.pi + 0.1, abs=0.02)
+
+
+# -- the shipped scenarios, from the command line --------------------------------------------------
+@needs_erd
+@pytest.mark.parametrize(("name", "arms"), [("ur5-single", 1), ("panda-pair", 2)])
+def test_shipped_robot_scenario_plans_and_verifies_from_the_cli(tmp_path, name, arms):
+    r = run_cli(
+        "plan", "--scenario", name, "--out", "plan.npz", "--json", cwd=tmp_path, timeout=900
+    )
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["status"] == "success" and len(summary["final_feature_error_px"]) == arms
+    v = run_cli("verify", "plan.npz", cwd=tmp_path, timeout=900)
+    assert v.returncode == 0 and "all checks hold" in v.stdout, v.stdout + v.stderr
+    sc = load_scenario(name)
+    assert len(sc.mounts) == arms and len(sc.robot.arm_joints) == arms
+
+
+def test_robot_build_command_writes_a_urdf_that_loads(tmp_path):
+    (tmp_path / "arm.urdf").write_text(_arm_urdf(tmp_path).read_text())
+    (tmp_path / "spec.toml").write_text(
+        '[base]\nmass = 20.0\nsize = [0.4, 0.4, 0.4]\n[[arms]]\nurdf = "arm4.urdf"\n'
+        'end_effector = "l4"\nxyz = [0.2, 0.0, 0.0]\ncamera = { name = "eye" }\n'
+    )
+    r = run_cli("robot", "build", "spec.toml", "--out", "robot.urdf", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "wrote robot.urdf" in r.stdout
+    robot = FreeFloatingRobot.from_urdf(tmp_path / "robot.urdf", ["eye"])
+    assert robot.n_joints == 4 and robot.continuous_joints == ("arm1_j4",)
+    assert robot.total_mass == pytest.approx(20.0 + 5 * 4.0)
+
+
+# -- the feature count over N cameras, the singularity bound for any robot -------------------------
+@needs_erd
+def test_feature_count_is_three_or_five_per_camera():
+    assert load_scenario("ur5-single").n_features == 3
+    # one camera: 5 would add a corner, but 6 joints leave 3 dimensions for the image
+    with pytest.raises(ScenarioError, match=r"--features: 5 features in all .* exceed the 3 "):
+        load_scenario("ur5-single", features=5)
+    with pytest.raises(ScenarioError, match=r"--features: expected 3 or 5 .*1 camera\(s\)"):
+        load_scenario("ur5-single", features=6)
+    ten = load_scenario("panda-pair", features=10)
+    assert ten.n_features == 10 and [sp.corner for sp in ten.specs] == [0, 0]
+
+
+@needs_erd
+def test_relative_mu_bound_is_a_fraction_of_mu_at_the_start():
+    sc = load_scenario("ur5-single")  # mu_min_relative = 0.25
+    mu0 = sc.system().evaluate(sc.q_init).mu
+    assert sc.options.mu_min == pytest.approx(0.25 * mu0, rel=1e-12)
+    assert mu0 < 1.0  # the UR5's mu is 1e7 below Table II's bound: 1e5 would refuse the start
+    # --preset keeps the bound the scenario resolved
+    assert sc.options_with_preset("paper").mu_min == sc.options.mu_min
+    data = tomllib.loads((SCENARIOS / "ur5-single.toml").read_text())
+    # without a bound a non-built-in robot gets DEFAULT_MU_MIN_RELATIVE of mu at the start
+    from reactionless.scenario.build import DEFAULT_MU_MIN_RELATIVE
+
+    del data["planner"]["mu_min_relative"]
+    sc2 = scenario_from_dict(data, "ur5.toml", SCENARIOS)
+    assert sc2.options.mu_min == pytest.approx(DEFAULT_MU_MIN_RELATIVE * mu0, rel=1e-12)
+    # an absolute bound stays absolute, and is checked at the start with mu printed
+    data["planner"]["mu_min"] = 1e5
+    with pytest.raises(ScenarioError, match=r"mu = 0\.03552 below planner\.mu_min = 1e\+05"):
+        scenario_from_dict(data, "ur5.toml", SCENARIOS)
+
+
+def test_table2_scenarios_keep_mu_min_1e5():
+    for name in ("symmetric", "moderately-unsymmetric", "extremely-unsymmetric"):
+        sc = load_scenario(name)
+        assert sc.data["planner"]["mu_min"] == 1e5 and sc.options.mu_min == 1e5
+    data = tomllib.loads((SCENARIOS / "symmetric.toml").read_text())
+    del data["planner"]["mu_min"]  # a built-in robot without a bound keeps Table II's 1e5
+    assert scenario_from_dict(data).options.mu_min == 1e5

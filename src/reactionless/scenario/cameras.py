@@ -92,14 +92,14 @@ def camera_features(
     listed = not override and any("features" in cam for cam in cams)
     n_cams = len(cams)
     allowed = (3 * n_cams, 5 * n_cams)
-    key = "--features" if override else "features.count"
+    count_key = "--features" if override else "features.count"
     if count is None and "count" in ft:
         count = ft["count"]
     if count is not None and (
         isinstance(count, bool) or not isinstance(count, int) or count not in allowed
     ):
         raise c.fail(
-            key,
+            count_key,
             f"expected {allowed[0]} or {allowed[1]} (3 or 5 features per camera, "
             f"{n_cams} camera(s)), got {show(count)}; or give each [[cameras]] its own "
             "features = [...]",
@@ -149,7 +149,7 @@ def camera_features(
     if capacity is not None and total > capacity:
         sizes = " + ".join(str(sp.size) for sp in specs)
         raise c.fail(
-            "cameras" if listed else "features.count",
+            "cameras" if listed else count_key,
             f"{total} features in all ({sizes}) exceed the {capacity} dimensions of the "
             f"reactionless null space ({capacity + 3} joints - 3)",
         )
