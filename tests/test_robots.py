@@ -376,7 +376,8 @@ def test_robot_build_command_writes_a_urdf_that_loads(tmp_path):
     (tmp_path / "arm.urdf").write_text(_arm_urdf(tmp_path).read_text())
     (tmp_path / "spec.toml").write_text(
         '[base]\nmass = 20.0\nsize = [0.4, 0.4, 0.4]\n[[arms]]\nurdf = "arm4.urdf"\n'
-        'end_effector = "l4"\nxyz = [0.2, 0.0, 0.0]\ncamera = { name = "eye" }\n'
+        'end_effector = "l4"\nxyz = [0.2, 0.0, 0.1]\nrpy = [0.3, 0.0, 0.5]\n'
+        'camera = { name = "eye", xyz = [0.1, 0.02, 0.0], rpy = [0.0, 1.5, 0.2] }\n'
     )
     r = run_cli("robot", "build", "spec.toml", "--out", "robot.urdf", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -384,6 +385,14 @@ def test_robot_build_command_writes_a_urdf_that_loads(tmp_path):
     robot = FreeFloatingRobot.from_urdf(tmp_path / "robot.urdf", ["eye"])
     assert robot.n_joints == 4 and robot.continuous_joints == ("arm1_j4",)
     assert robot.total_mass == pytest.approx(20.0 + 5 * 4.0)
+    # the arm's root sits at its mount pose on the bus, the camera at its offset on the tip
+    q = robot.configuration([0.3, -0.4, 0.5, 2.0], [0.1, 0.2, 0.3], [0.1, -0.2, 0.3, 0.9])
+    base, root = robot.frame_placement(q, "base"), robot.frame_placement(q, "arm1_l0")
+    mount = pin.SE3(pin.rpy.rpyToMatrix(0.3, 0.0, 0.5), np.array([0.2, 0.0, 0.1]))
+    np.testing.assert_allclose((base.actInv(root)).homogeneous, mount.homogeneous, atol=1e-12)
+    tip, eye = robot.frame_placement(q, "arm1_l4"), robot.frame_placement(q, "eye")
+    offset = pin.SE3(pin.rpy.rpyToMatrix(0.0, 1.5, 0.2), np.array([0.1, 0.02, 0.0]))
+    np.testing.assert_allclose((tip.actInv(eye)).homogeneous, offset.homogeneous, atol=1e-12)
 
 
 # -- the feature count over N cameras, the singularity bound for any robot -------------------------
