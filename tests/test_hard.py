@@ -162,7 +162,9 @@ def test_presets():
 
 def test_scenario_presets(roll):
     for name in builtin_scenarios():  # the shipped Table II scenarios stay the paper's
-        assert load_scenario(name).options.preset == "paper"
+        sc = load_scenario(name)
+        if "builtin" in sc.data["robot"]:  # (panda-pair, ur5-single: docs/robots.md)
+            assert sc.options.preset == "paper"
     assert roll.options.preset == "default"
     data = dict(roll.data)
     data["planner"] = {}  # no preset named: the default preset
