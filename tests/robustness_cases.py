@@ -426,7 +426,8 @@ CASES: list[Case] = [
         "robot-both",
         S,
         '`urdf = "robot.urdf"` added beside `builtin`',
-        E + "bad.toml: robot: give exactly one of 'builtin' (table1 | physical) or 'urdf' (a path)",
+        E + "bad.toml: robot: give exactly one of 'builtin' (table1 | physical), 'urdf' (a path) or "
+        "'spec' (a robot SPEC for reactionless robot build)",
         scenario_edit(('builtin = "table1"', 'builtin = "table1"\nurdf = "robot.urdf"')),
     ),
     Case(
@@ -623,10 +624,11 @@ CASES: list[Case] = [
     Case(
         "singular-start",
         S,
-        "`mu_min = 1e9` under `[planner]` (the start is below the singularity bound)",
+        "`mu_min = 1e5` → `mu_min = 1e9` under `[planner]` (the start is below the singularity "
+        "bound)",
         E + "bad.toml: initial: singularity index mu = 3.75e+05 below planner.mu_min = 1e+09 "
         "at the start",
-        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nmu_min = 1e9")),
+        scenario_edit(("re:^mu_min = 1e5.*$", "mu_min = 1e9")),
     ),
     Case(
         "desired-joint-limits",
