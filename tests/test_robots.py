@@ -128,6 +128,14 @@ def test_builder_reports_bad_specs_in_one_line(tmp_path):
         assert "\n" not in str(e.value)
 
 
+def test_missing_example_robot_data_names_the_extra(tmp_path):
+    from reactionless.robot.arm_import import resolve_url
+
+    with pytest.raises(ModelError, match=re.escape("pip install 'reactionless[robots]'")) as e:
+        resolve_url(UR5, tmp_path, packages={})  # as without example-robot-data installed
+    assert "package 'example-robot-data'" in str(e.value) and "\n" not in str(e.value)
+
+
 # -- generated chains: continuous and prismatic joints, three arms --------------------------------
 LIMIT = '<limit lower="-2.5" upper="2.5" effort="10" velocity="2"/>'
 CHAIN = """<robot name="chain"><link name="l0"><inertial><mass value="1"/>
