@@ -444,3 +444,12 @@ def test_table2_scenarios_keep_mu_min_1e5():
     data = tomllib.loads((SCENARIOS / "symmetric.toml").read_text())
     del data["planner"]["mu_min"]  # a built-in robot without a bound keeps Table II's 1e5
     assert scenario_from_dict(data).options.mu_min == 1e5
+
+
+@needs_erd
+def test_pictures_draw_the_bus_the_urdf_gives():
+    from reactionless.figures_3d import base_box
+
+    sides, centre = base_box(load_scenario("panda-pair").robot)
+    assert sides.tolist() == [1.2, 1.2, 1.2] and centre.tolist() == [0.0, 0.0, 0.0]
+    assert base_box(FreeFloatingRobot.builtin())[0].tolist() == [0.5, 0.5, 0.5]

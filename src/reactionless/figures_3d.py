@@ -54,14 +54,38 @@ def robot_polylines(robot, q: np.ndarray) -> list[np.ndarray]:
     return lines
 
 
-def _cube(ax, R: np.ndarray, p: np.ndarray, size: float, color: str, alpha: float, ls: str) -> None:
-    h = size / 2
-    c = np.array([[x, y, z] for x in (-h, h) for y in (-h, h) for z in (-h, h)])
+def base_box(robot) -> tuple[np.ndarray, np.ndarray]:
+    """``(sides, centre)`` [m] of the base drawn: the root link's first ``<box>`` (visual, else
+    collision) in the URDF, else a 0.5 m cube at the base origin."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        tree = ET.fromstring(robot.urdf)
+    except ET.ParseError:
+        return np.full(3, 0.5), np.zeros(3)
+    children = {c.get("link") for c in tree.iter("child")}
+    link = next((e for e in tree.iter("link") if e.get("name") not in children), None)
+    for tag in ("visual", "collision"):
+        for el in link.findall(tag) if link is not None else []:
+            box = el.find("geometry/box")
+            size = box.get("size") if box is not None else None
+            if size:
+                o = el.find("origin")
+                xyz = o.get("xyz", "0 0 0") if o is not None else "0 0 0"
+                return np.array(size.split(), float), np.array(xyz.split(), float)
+    return np.full(3, 0.5), np.zeros(3)
+
+
+def _cube(ax, R: np.ndarray, p: np.ndarray, size, color: str, alpha: float, ls: str) -> np.ndarray:
+    """A box of ``size`` [m] (one side or three) centred at ``p``, axes ``R``; its corners."""
+    h = np.broadcast_to(np.asarray(size, float) / 2, (3,))
+    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
     w = c @ R.T + p
     for i in range(8):
         for j in range(i + 1, 8):
             if np.sum(np.abs(c[i] - c[j]) > 1e-9) == 1:
                 ax.plot(*w[[i, j]].T, color=color, alpha=alpha, lw=1, ls=ls)
+    return w
 
 
 def set_equal(ax, pts: np.ndarray, margin: float = 1.05) -> None:
@@ -86,8 +110,8 @@ def draw_robot(
 ):
     """Base cube and arms of ``robot`` at ``q`` on a 3-D axis; returns the points drawn."""
     R = pin.Quaternion(q[3:7]).toRotationMatrix()
-    _cube(ax, R, q[:3], 0.5, color, alpha, ls)
-    pts = [q[:3][None]]
+    sides, centre = base_box(robot)
+    pts = [q[:3][None], _cube(ax, R, q[:3] + R @ centre, sides, color, alpha, ls)]
     for k, line in enumerate(robot_polylines(robot, q)):
         ax.plot(
             *line.T,
@@ -143,6 +167,8 @@ def draw_model(robot, mounts, q: np.ndarray, path: str | Path, depth: float = 2.
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.view_init(elev=35, azim=-60)
-    ax.set_title("Dual-arm robot at home; camera axes x red, y green, z blue")
+    arms = len(robot.camera_frames)
+    what = "Dual-arm robot" if arms == 2 else f"Robot with {arms} arm(s)"
+    ax.set_title(f"{what} at home; camera axes x red, y green, z blue")
     fig.legend(loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     return save(fig, Path(path))
