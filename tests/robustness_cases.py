@@ -426,8 +426,8 @@ CASES: list[Case] = [
         "robot-both",
         S,
         '`urdf = "robot.urdf"` added beside `builtin`',
-        E + "bad.toml: robot: give exactly one of 'builtin' (table1 | physical), 'urdf' (a path) or "
-        "'spec' (a robot SPEC for reactionless robot build)",
+        E + "bad.toml: robot: give exactly one of 'builtin' (table1 | physical), 'urdf' (a path) "
+        "or 'spec' (a robot SPEC for reactionless robot build)",
         scenario_edit(('builtin = "table1"', 'builtin = "table1"\nurdf = "robot.urdf"')),
     ),
     Case(
