@@ -107,7 +107,6 @@ def check_arguments(args: argparse.Namespace) -> None:
 def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
     from dataclasses import replace
 
-    from reactionless.figures import draw_figures
     from reactionless.metrics import plan_summary
     from reactionless.planfile import read_plan, write_plan
     from reactionless.planner import ImageSpaceRRT
@@ -170,7 +169,11 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
             out, result, sc.robot, sc.mounts, opts, jsonable(sc.data), extra_arrays=extra
         )
     summary = plan_summary(result, sc.robot.arm_joints, len(sc.mounts), plan_file=str(path))
-    figures = draw_figures(read_plan(path), args.figures) if args.figures else []
+    figures = []
+    if args.figures:  # matplotlib is imported only when figures are asked for (start-up)
+        from reactionless.figures import draw_figures
+
+        figures = draw_figures(read_plan(path), args.figures)
     if args.json:
         print(json.dumps(summary))
     elif not args.quiet:
