@@ -7,6 +7,8 @@ ends of every (sub)step."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from reactionless.errors import OptionsError
@@ -54,14 +56,12 @@ class Constraints:
             return "joint_limit"
         for (lo, hi), o in zip(self._fov, st.observations, strict=True):
             c = o.corners_px
-            if not (
-                o.in_front and o.moments_norm.m00 > 0.0 and (c >= lo).all() and (c <= hi).all()
-            ):
+            if not (o.in_front and o.moments_norm.m00 > 0.0 and ((c >= lo) & (c <= hi)).all()):
                 return "field_of_view"
         law = st.law
-        if not (
-            np.isfinite(st.features).all() and np.isfinite(st.J1).all() and np.isfinite(law.mu)
-        ):
+        # finite numbers: a sum is finite iff every term is (an overflow to inf counts as not
+        # finite too); one reduction per array instead of an isfinite pass and an all()
+        if not math.isfinite(float(st.features.sum()) + float(st.J1.sum()) + law.mu):
             return "numerical"
         if law.mu < self.options.mu_min or not law.regular:
             return "singularity"

@@ -19,6 +19,7 @@ joint-space mass matrix ``M(q)``. The base twist follows as ``v_b = -H_b^{-1} H_
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -27,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dpotrf as _potrf
+from scipy.linalg.lapack import dpotrs as _potrs
 
 from reactionless.errors import (
     ConfigurationError,
@@ -65,7 +68,8 @@ class RobotState:
             exactly when the base angular velocity is zero.
         base_rotational_inertia: the matching Schur complement of ``H_b`` (3, 3) [kg m^2]:
             ``w_base = -base_rotational_inertia^{-1} I~_bm theta_dot`` (base frame).
-        camera_poses: world-from-camera placements, one per camera.
+        camera_placements: (k, 4, 4) world-from-camera homogeneous transforms, one per camera
+            (``camera_poses`` as ``pin.SE3``).
         camera_jacobians: LOCAL frame Jacobians (6, nv) of each camera (twist in camera frame).
         generalized_jacobians: ``J_g,k`` (6, n): camera twist in the camera frame per unit joint
             rate along the momentum-conserving motion (Umetani-Yoshida generalized Jacobian).
@@ -76,9 +80,14 @@ class RobotState:
     base_map: np.ndarray
     coupling_inertia: np.ndarray
     base_rotational_inertia: np.ndarray
-    camera_poses: tuple[pin.SE3, ...]
+    camera_placements: np.ndarray
     camera_jacobians: tuple[np.ndarray, ...]
     generalized_jacobians: tuple[np.ndarray, ...]
+
+    @cached_property
+    def camera_poses(self) -> tuple[pin.SE3, ...]:
+        """World-from-camera placements, one per camera."""
+        return tuple(pin.SE3(H) for H in self.camera_placements)
 
     @property
     def base_inertia(self) -> np.ndarray:
@@ -235,36 +244,37 @@ class FreeFloatingRobot:
         momentum maps of DESIGN section 2, each computed exactly once."""
         model, data = self.model, self._data
         q = np.array(q, dtype=float)  # owned copy
-        if q.shape != (model.nq,) or not np.isfinite(q).all():
+        if q.shape != (model.nq,) or not math.isfinite(float(q @ q)):
             raise ConfigurationError(f"configuration must be {model.nq} finite numbers")
         # crba with the WORLD convention also fills the joint Jacobians used by getFrameJacobian.
         M = self._mass_matrix(q, pin.Convention.WORLD)
         pin.updateFramePlacements(model, data)
-        Hb_inv, base_map = _momentum_maps(M)
-        # Eliminating the linear momentum rows leaves the Schur complement S of the linear block,
-        # the inverse of the angular block of H_b^{-1}; the base angular velocity is then
-        # w = -S^{-1} I~_bm theta_dot, so I~_bm = -S base_map[3:].
-        rot_inertia = np.linalg.inv(Hb_inv[3:, 3:])
-        coupling = -(rot_inertia @ base_map[3:])
-        poses, jacs, gjms = [], [], []
-        for fid in self._camera_ids:
-            poses.append(pin.SE3(data.oMf[fid]))  # copy: oMf is a view
-            J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL)
-            J.setflags(write=False)
-            jacs.append(J)
-            G = J[:, 6:] + J[:, :6] @ base_map
-            G.setflags(write=False)
-            gjms.append(G)
-        for a in (q, M, base_map, coupling, rot_inertia):
+        base_map, rot_inertia, coupling = _momentum_maps(M)
+        ids = self._camera_ids
+        H = np.array([data.oMf[fid].homogeneous for fid in ids])  # copies: oMf holds views
+        J = np.concatenate(
+            [pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL) for fid in ids]
+        )
+        # all cameras' generalized Jacobians in one product: J_g = J_m + J_b base_map
+        G = J[:, 6:] + J[:, :6] @ base_map
+        for a in (q, M, base_map, coupling, rot_inertia, H, J, G):
             a.setflags(write=False)
+        k = len(ids)
         return RobotState(
-            q, M, base_map, coupling, rot_inertia, tuple(poses), tuple(jacs), tuple(gjms)
+            q,
+            M,
+            base_map,
+            coupling,
+            rot_inertia,
+            H,
+            tuple(J[6 * i : 6 * i + 6] for i in range(k)),
+            tuple(G[6 * i : 6 * i + 6] for i in range(k)),
         )
 
     def base_map(self, q: np.ndarray) -> np.ndarray:
         """Only ``-H_b^{-1} H_bm`` (6, n) at ``q``: the base twist (base frame) per unit joint rate
         under zero momentum. Cheaper than :meth:`evaluate` (mass matrix only)."""
-        return _momentum_maps(self._mass_matrix(q))[1]
+        return _momentum_maps(self._mass_matrix(q))[0]
 
     def _mass_matrix(self, q: np.ndarray, convention=pin.Convention.LOCAL) -> np.ndarray:
         """Joint-space mass matrix ``M(q)`` (nv, nv), symmetric (Pinocchio 3+ fills all of it;
@@ -363,15 +373,27 @@ def _unbound(model: pin.Model, joints: Sequence[str]) -> None:
     model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit = lo, hi, vel
 
 
-def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(H_b^{-1}, -H_b^{-1} H_bm)`` from the mass matrix: the zero-momentum base twist (base
-    frame) per unit joint rate (eq. 8 in momentum form). Raises :class:`NumericalError` when
-    ``H_b`` is singular (e.g. a massless base in a user URDF)."""
-    try:
-        Hb_inv = np.linalg.inv(M[:6, :6])
-    except np.linalg.LinAlgError as exc:
-        raise NumericalError("the base inertia block H_b is singular") from exc
-    return Hb_inv, -(Hb_inv @ M[:6, 6:])
+def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(base_map, S, I~_bm)`` from the mass matrix (DESIGN section 2), from one Cholesky
+    factorisation ``H_b = U^T U`` of the base block (``U`` upper triangular, linear rows first):
+
+    - ``base_map = -H_b^{-1} H_bm`` (6, n): the zero-momentum base twist (base frame) per unit
+      joint rate (eq. 8 in momentum form);
+    - ``S`` (3, 3) [kg m^2]: the Schur complement of the linear block of ``H_b``, the inverse of
+      the angular block of ``H_b^{-1}``; it is ``U_ww^T U_ww`` of the same factor;
+    - ``I~_bm = -S base_map[3:]`` (3, n) [kg m^2]: the base angular velocity under zero momentum
+      is ``w = -S^{-1} I~_bm theta_dot``.
+
+    Raises :class:`NumericalError` when ``H_b`` is not numerically positive definite (e.g. a
+    massless base in a user URDF)."""
+    U, info = _potrf(M[:6, :6], lower=0, clean=1)
+    if info != 0:
+        raise NumericalError("the base inertia block H_b is singular")
+    X, info = _potrs(U, M[:6, 6:])
+    base_map = -X
+    Uw = U[3:, 3:]
+    S = Uw.T @ Uw
+    return base_map, S, -(S @ base_map[3:])
 
 
 def builtin_urdf(variant: str = "table1") -> str:

@@ -1,22 +1,42 @@
 """Pseudo-inverse policy of the servo layer (DESIGN section 4).
 
-Every pseudo-inverse of the law goes through :func:`svd_pinv`: a thin SVD, singular values below
-``rtol * sigma_max`` (or below ``atol``) treated as exactly zero, optionally damped
-(``sigma / (sigma^2 + damping^2)``, Tikhonov). The default policy is the undamped truncated SVD,
-which keeps both tasks exact wherever the matrices have full rank; near a singularity the
-truncation keeps every number finite and the singularity index reports the loss of rank.
+The reference definition of every pseudo-inverse of the law is :func:`svd_pinv`: a thin SVD,
+singular values below ``rtol * sigma_max`` (or below ``atol``) treated as exactly zero,
+optionally damped (``sigma / (sigma^2 + damping^2)``, Tikhonov). The default policy is the
+undamped truncated SVD, which keeps both tasks exact wherever the matrices have full rank; near a
+singularity the truncation keeps every number finite and the singularity index reports the loss
+of rank.
+
+Fast path (issue 13), :func:`qr_pinv`: where a wide matrix ``A`` (m x n, m <= n) has full row
+rank and is well conditioned, ``A^+ = Q R^{-T}`` from one Householder QR factorisation
+``(D A)^T = Q R`` of the row-equilibrated matrix (``D = diag(1/|a_i|)``; exact for full row
+rank: ``A^+ = (D A)^+ D``), and ``|det R| / det D`` is the product of ``A``'s singular values.
+QR keeps the error at ``eps cond(D A)``, as the SVD does; the normal equations (a Cholesky
+factor of ``A A^T``) were measured and rejected: they square the condition number, and on
+10-feature configurations with ``cond(D J1) ~ 1e4`` left a base rotation 1e-10 of the joint rates
+(the SVD: 2e-13) and ``J_r`` 5e-9 away from the SVD's. The conditioning guard: the factor is used
+only when LAPACK's estimate ``rcond`` of ``R``'s reciprocal 1-norm condition number (``dtrcon``)
+is at least ``PinvPolicy.guard_rcond`` (default 1e-5: ``cond(D A) <~ 1e5``, the fast path then
+agrees with the SVD to ~1e-11 relative, and the SVD's truncation ``rtol = 1e-10`` would truncate
+nothing, so both define the same pseudo-inverse), ``A`` is finite and the policy undamped.
+Otherwise the caller falls back to :func:`svd_pinv`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dgeqrf as _geqrf
 from scipy.linalg.lapack import dgesdd as _gesdd
+from scipy.linalg.lapack import dorgqr as _orgqr
+from scipy.linalg.lapack import dtrcon as _trcon
+from scipy.linalg.lapack import dtrtri as _trtri
 
 from reactionless.errors import NumericalError, OptionsError
 
-__all__ = ["PinvPolicy", "svd_pinv"]
+__all__ = ["PinvPolicy", "qr_pinv", "svd_pinv"]
 
 
 @dataclass(frozen=True)
@@ -27,14 +47,18 @@ class PinvPolicy:
         rtol: singular values ``<= rtol * sigma_max`` count as zero (dimensionless).
         atol: singular values ``<= atol`` count as zero (units of the matrix).
         damping: Tikhonov damping ``d`` (units of the matrix); 0 gives the exact pseudo-inverse.
+        guard_rcond: the conditioning guard of :func:`qr_pinv` (the module docstring): the
+            smallest estimated reciprocal condition number of the equilibrated matrix for which
+            the QR fast path is used instead of the SVD.
     """
 
     rtol: float = 1e-10
     atol: float = 1e-300
     damping: float = 0.0
+    guard_rcond: float = 1e-5
 
     def __post_init__(self) -> None:
-        for name in ("rtol", "atol", "damping"):
+        for name in ("rtol", "atol", "damping", "guard_rcond"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise OptionsError(f"PinvPolicy.{name} must be finite and >= 0, got {value}")
@@ -62,3 +86,50 @@ def svd_pinv(
     inv = sk / (sk * sk + policy.damping**2) if policy.damping > 0 else 1.0 / sk
     A_pinv = (Vr.T * inv) @ U[:, :r].T
     return A_pinv, s, Vr, r
+
+
+def qr_pinv(
+    A: np.ndarray, policy: PinvPolicy = PinvPolicy()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Pseudo-inverse of a wide ``A`` (m, n), ``m <= n``, from one QR factorisation of its
+    row-equilibrated transpose (the module docstring), or ``None`` where the conditioning guard
+    refuses (then use :func:`svd_pinv`).
+
+    Returns ``(A_pinv (n, m), r (m,), d (m,))``: the pseudo-inverse, the diagonal of ``R`` in
+    ``(D A)^T = Q R`` and the row scales ``d`` of ``D``; the singular values of ``A`` multiply to
+    ``|prod(r)| / prod(d)``, and those of a trailing block of rows projected on the null space
+    of the leading rows to ``|prod(r[i:])| / prod(d[i:])``. ``None`` also for a damped policy, a
+    non-finite ``A`` (its rows' squared norms are then not finite) or a zero row.
+    """
+    if policy.damping > 0.0:
+        return None
+    m = A.shape[0]
+    norms2 = np.einsum("ij,ij->i", A, A)
+    if not (math.isfinite(float(norms2.sum())) and norms2.min() > 0.0):
+        return None
+    d = 1.0 / np.sqrt(norms2)
+    qr, tau, _, info = _geqrf((A * d[:, None]).T)  # (n, m), Fortran order: no copy
+    if info != 0:
+        return None
+    rcond, info = _trcon(qr[:m], norm="1")  # reads the upper triangle, R
+    if info != 0 or not rcond >= policy.guard_rcond:
+        return None
+    # R^{-1} of the upper triangle (the reflectors below it masked out); dtrtrs (solving
+    # R^T Z = I) was measured at 4-28 ms per call here, OpenBLAS threads contending on a loaded
+    # machine; dtrtri takes microseconds
+    R_inv, info = _trtri(qr[:m] * _upper(m))
+    Q, _, info2 = _orgqr(qr, tau)
+    if info != 0 or info2 != 0:
+        return None
+    return (Q @ R_inv.T) * d, qr.diagonal().copy(), d
+
+
+_UPPER: dict[int, np.ndarray] = {}
+
+
+def _upper(m: int) -> np.ndarray:
+    """The (m, m) mask of the upper triangle (ones on and above the diagonal), cached."""
+    u = _UPPER.get(m)
+    if u is None:
+        u = _UPPER[m] = np.triu(np.ones((m, m)))
+    return u

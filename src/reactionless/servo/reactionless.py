@@ -10,19 +10,29 @@ Task priority (eq. 6), with ``P = I - J1^+ J1`` and ``J_s = I~_bm P``:
 The paper's eq. 7 prints ``+`` before the second term; that contradicts eq. 6 and would double
 the base reaction instead of cancelling it. We implement eq. 6.
 
-Singularity index (eq. 9): ``mu = sqrt(det(J_s J_s^T))`` [(kg m^2)^3], computed as the product
-of the singular values of ``J_s`` (the same number, without squaring).
+Singularity index (eq. 9): ``mu = sqrt(det(J_s J_s^T))`` [(kg m^2)^3], the product of the
+singular values of ``J_s``.
+
+Fast path (issue 13): where ``A = [J1; I~_bm]`` ((m + 3) x n) has full row rank, both tasks are
+met exactly and the task-priority solution is the minimum-norm solution of ``A theta_dot =
+[s_dot; 0]`` (it satisfies both rows, and lies in the row space of ``A``: ``J1^+`` spans the
+row space of ``J1``, and ``J_s^+`` that of ``J_s = I~_bm P``, within it), so ``J_r`` is the first
+``m`` columns of ``A^+``, from ONE QR factorisation (``pinv.qr_pinv``); ``J_s^T = Q_2 R_22`` is
+its trailing block, so ``mu = |det R_22|`` (scaled back). Where the conditioning guard refuses
+(rank lost or nearly lost), the two truncated SVDs of eq. 6 (``pinv.svd_pinv``, the reference
+definition) are used.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from reactionless.errors import NumericalError
-from reactionless.servo.pinv import PinvPolicy, svd_pinv
+from reactionless.servo.pinv import PinvPolicy, qr_pinv, svd_pinv
 
 __all__ = ["ReactionlessLaw", "ReactionlessMap", "ReactionlessSolution", "modified_image_jacobian"]
 
@@ -38,7 +48,12 @@ def modified_image_jacobian(
     """
     if len(interaction) != len(generalized_jacobians):
         raise ValueError("one interaction matrix per camera")
-    return np.vstack([L @ J for L, J in zip(interaction, generalized_jacobians, strict=True)])
+    J1 = np.empty((sum(L.shape[0] for L in interaction), generalized_jacobians[0].shape[1]))
+    pos = 0
+    for L, J in zip(interaction, generalized_jacobians, strict=True):
+        np.matmul(L, J, out=J1[pos : pos + L.shape[0]])
+        pos += L.shape[0]
+    return J1
 
 
 @dataclass(frozen=True)
@@ -97,8 +112,16 @@ class ReactionlessLaw:
         ``J1`` (m, n), ``coupling_inertia`` = ``I~_bm`` (3, n) [kg m^2]. Raises
         :class:`NumericalError` on non-finite input; never returns NaN.
         """
-        J1_pinv, _, Vr, r1 = svd_pinv(J1, self.pinv)
         Ibm = coupling_inertia
+        m = J1.shape[0]
+        fast = qr_pinv(np.vstack([J1, Ibm]), self.pinv)
+        if fast is not None:
+            # both tasks exact: the first m columns of [J1; I~_bm]^+ (module docstring); every
+            # factor finite and well conditioned, so J_r is finite
+            A_pinv, r, d = fast
+            mu = abs(math.prod(r[m:].tolist())) / math.prod(d[m:].tolist())
+            return ReactionlessMap(A_pinv[:, :m], mu, m, Ibm.shape[0])
+        J1_pinv, _, Vr, r1 = svd_pinv(J1, self.pinv)
         Js = Ibm - (Ibm @ Vr.T) @ Vr  # I~_bm (I - J1^+ J1), with J1^+ J1 = Vr^T Vr
         Js_pinv, sig, _, r2 = svd_pinv(Js, self.pinv)
         J_r = J1_pinv - Js_pinv @ (Ibm @ J1_pinv)

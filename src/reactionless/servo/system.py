@@ -36,8 +36,8 @@ from reactionless.vision import (
     Observation,
     PinholeCamera,
     PlanarTarget,
+    Views,
     feature_slices,
-    observe,
 )
 
 __all__ = ["CameraMount", "EyeInHandSystem", "SystemState", "reactionless_velocity"]
@@ -158,6 +158,7 @@ class EyeInHandSystem:
                 f"space ({robot.n_joints} joints - 3)"
             )
         self._slices = feature_slices(specs)
+        self._views = Views([m.camera for m in self.mounts], [m.target for m in self.mounts], specs)
         self._alpha_at = [
             None if sp.alpha_index is None else sl.start + sp.alpha_index
             for sp, sl in zip(specs, self._slices, strict=True)
@@ -183,27 +184,25 @@ class EyeInHandSystem:
         """Slice of the feature vector belonging to each camera."""
         return list(self._slices)
 
+    def _alpha_refs(self, reference: np.ndarray | None) -> list[float | None] | None:
+        if reference is None:
+            return None
+        return [None if i is None else float(reference[i]) for i in self._alpha_at]
+
     def observe(
         self, poses: Sequence[pin.SE3], reference: np.ndarray | None = None
     ) -> tuple[Observation, ...]:
         """What every camera sees from the given world-from-camera poses; orientations nearest
         those of the feature vector ``reference`` (see the module docstring)."""
-        refs = (
-            [None if i is None else float(reference[i]) for i in self._alpha_at]
-            if reference is not None
-            else [None] * len(self.mounts)
-        )
-        return tuple(
-            observe(m.camera, m.target, M, sp, r)
-            for m, M, sp, r in zip(self.mounts, poses, self.specs, refs, strict=True)
-        )
+        return self._views.observe(poses, self._alpha_refs(reference))[0]
 
     def evaluate(self, q: np.ndarray, reference: np.ndarray | None = None) -> SystemState:
         """Evaluate configuration ``q``: robot, vision, ``J1`` and the reactionless map;
         ``reference``: the feature vector at the previous configuration of the motion."""
         rs = self.robot.evaluate(q)
-        obs = self.observe(rs.camera_poses, reference)
-        features = np.concatenate([o.values for o in obs])
+        obs, features, _ = self._views.observe_placements(
+            rs.camera_placements, self._alpha_refs(reference)
+        )
         J1 = modified_image_jacobian([o.L for o in obs], rs.generalized_jacobians)
         law = self.law.map(J1, rs.coupling_inertia)
         return SystemState(rs, obs, features, J1, law, rs.base_map @ law.J_r)
@@ -211,7 +210,7 @@ class EyeInHandSystem:
     def features(self, q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
         """Feature vector seen at ``q`` (kinematics and projection only)."""
         poses = self.robot.camera_poses(q)
-        return np.concatenate([o.values for o in self.observe(poses, reference)])
+        return self._views.observe(poses, self._alpha_refs(reference))[1]
 
     def features_along(self, Q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
         """Features (N, m) at the configurations ``Q`` (N, nq) of a motion, each orientation

@@ -28,12 +28,9 @@ from reactionless.vision.camera import PinholeCamera
 from reactionless.vision.features import (
     FEATURE_KINDS,
     VALID_FEATURE_LISTS,
-    Z_MIN,
     FeatureSpec,
-    Observation,
     feature_scale,
     feature_slices,
-    observe,
     specs_from_names,
 )
 from reactionless.vision.interaction import (
@@ -54,6 +51,7 @@ from reactionless.vision.moments import (
 )
 from reactionless.vision.render import render_polygon
 from reactionless.vision.target import AREA_RTOL, EDGE_RTOL, PLANARITY_RTOL, PlanarTarget
+from reactionless.vision.views import Z_MIN, Observation, Views, observe
 
 __all__ = [
     "PinholeCamera",
@@ -76,6 +74,7 @@ __all__ = [
     "feature_slices",
     "specs_from_names",
     "observe",
+    "Views",
     "Z_MIN",
     "point_interaction",
     "moment_interaction",
