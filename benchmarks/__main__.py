@@ -1,10 +1,13 @@
 """Benchmarks of ``reactionless`` (issue: performance). Run from the repository root:
 
-    python -m benchmarks            # full run, ~3 minutes; writes docs/performance.md
+    python -m benchmarks            # full run (see docs/performance.md for its runtime)
     python -m benchmarks --quick    # a smoke run on tiny budgets (used by the tests)
 
 Everything is measured in one run on one machine; medians of repeats. Speed is never asserted
-in the unit tests: this command reports it, with the targets met or not.
+in the unit tests: this command reports it, with the targets met or not (issue 13): planner
+time per law evaluation within the floor; the symmetric 6-feature plan with the default preset
+in 0.1 s and every Table II row with the paper preset in 0.3 s (medians over seeds 0-19); the
+hard suite in 2 s; and the start-up time of ``reactionless plan --max-iterations 1``.
 """
 
 from __future__ import annotations
@@ -16,7 +19,9 @@ import os
 import platform
 import pstats
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 import timeit
 import tracemalloc
@@ -26,9 +31,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from reactionless.planner import ImageSpaceRRT, Progress
+from reactionless.planner import ImageSpaceRRT, PlannerOptions, Progress
 from reactionless.reproduce import ROWS
-from reactionless.scenario import load_scenario
+from reactionless.scenario import builtin_scenarios, load_scenario
 from reactionless.servo import svd_pinv
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,7 +43,7 @@ STAGES = {
     "parent selection": [("criteria.py", "select")],
     "local planner": [("local_planner.py", "local_plan")],
     "joint planner: robot (Pinocchio, momentum maps)": [("robot/model.py", "evaluate")],
-    "joint planner: vision (projection, moments, L)": [("servo/system.py", "observe")],
+    "joint planner: vision (projection, moments, L)": [("vision/views.py", "observe_placements")],
     "joint planner: law (pseudo-inverses, J1, J_r)": [
         ("servo/reactionless.py", "map"),
         ("servo/reactionless.py", "modified_image_jacobian"),
@@ -77,6 +82,7 @@ def machine() -> dict:
         "platform": platform.platform(),
         "blas": blas,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "load": " / ".join(f"{x:.2f}" for x in os.getloadavg()),
     }
 
 
@@ -86,8 +92,11 @@ def _median_us(fn, number: int, repeat: int = 7) -> float:
 
 def floor(number: int) -> dict:
     """The bare work of one extension, called directly: Pinocchio kinematics, mass matrix and the
-    two camera Jacobians; the projection, moments and interaction matrix of both targets; the
-    two pseudo-inverses of the law (6x14 and 3x14 SVDs)."""
+    two camera Jacobians; the projection, moments and interaction matrix of both targets (the
+    library's vision, ``EyeInHandSystem.observe``); the two pseudo-inverses of the law (6x14 and
+    3x14 SVDs). Beside it, for information only (not part of the floor): the law as the library
+    evaluates it now (``ReactionlessLaw.map``: one QR factorisation of [J1; I~_bm] where it is
+    well conditioned) and one whole ``EyeInHandSystem.evaluate``."""
     sc = load_scenario("symmetric")
     system = sc.system()
     robot = sc.robot
@@ -96,7 +105,6 @@ def floor(number: int) -> dict:
     st = system.evaluate(q)
     J1, C = st.J1, st.robot.coupling_inertia
     ids = [model.getFrameId(m.frame) for m in sc.mounts]
-    from reactionless.vision import observe
 
     def pin_part():
         pin.crba(model, data, q, pin.Convention.WORLD)
@@ -107,8 +115,7 @@ def floor(number: int) -> dict:
     poses = [pin.SE3(data.oMf[fid]) for fid in ids] if pin_part() is None else None
 
     def vision_part():
-        for m, M in zip(sc.mounts, poses, strict=True):
-            observe(m.camera, m.target, M, system.spec)
+        system.observe(poses)
 
     def law_part():
         svd_pinv(J1)
@@ -124,12 +131,20 @@ def floor(number: int) -> dict:
         "vision_us": _median_us(vision_part, number),
         "pseudo_inverses_us": _median_us(law_part, number),
         "floor_us": _median_us(whole, number),
+        "law_map_us": _median_us(lambda: system.law.map(J1, C), number),
+        "system_evaluate_us": _median_us(lambda: system.evaluate(q), number),
     }
 
 
-def per_iteration(seeds: int) -> dict:
-    sc = load_scenario("symmetric")
-    planner = ImageSpaceRRT(sc.system(), sc.options)
+def _plans(name: str, nf: int | None, preset: str | None, seeds: int) -> list[dict]:
+    """Plans of one scenario over seeds 0..seeds-1 (after one warm-up plan); ``preset``
+    replaces the file's preset (its other planner keys kept), as ``plan --preset`` does."""
+    sc = load_scenario(name, features=nf)
+    opts = sc.options
+    if preset is not None:
+        table = {k: v for k, v in sc.data.get("planner", {}).items() if k != "preset"}
+        opts = PlannerOptions.from_dict(table, preset=preset)
+    planner = ImageSpaceRRT(sc.system(), opts)
     planner.plan(sc.q_init, sc.desired_features, seed=10**6)  # warm up
     runs = []
     for s in range(seeds):
@@ -139,16 +154,57 @@ def per_iteration(seeds: int) -> dict:
                 "seed": s,
                 "wall_time_s": r.stats.wall_time_s,
                 "iterations": r.stats.iterations,
+                "law_evaluations": r.stats.law_evaluations,
                 "nodes": r.stats.nodes,
                 "success": r.success,
             }
         )
-    us = [r["wall_time_s"] / r["iterations"] * 1e6 for r in runs]
+    return runs
+
+
+def _summary(runs: list[dict]) -> dict:
+    med = statistics.median
     return {
         "runs": runs,
-        "per_iteration_us_median": statistics.median(us),
-        "plan_time_s_median": statistics.median(r["wall_time_s"] for r in runs),
+        "plan_time_s_median": med(r["wall_time_s"] for r in runs),
+        "per_iteration_us_median": med(r["wall_time_s"] / r["iterations"] * 1e6 for r in runs),
+        "per_evaluation_us_median": med(
+            r["wall_time_s"] / max(r["law_evaluations"], 1) * 1e6 for r in runs
+        ),
+        "evaluations_per_iteration_median": med(
+            r["law_evaluations"] / r["iterations"] for r in runs
+        ),
+        "iterations_median": med(r["iterations"] for r in runs),
+        "successes": sum(r["success"] for r in runs),
     }
+
+
+def startup(repeat: int) -> dict:
+    """Wall time of ``reactionless plan --max-iterations 1`` in a fresh interpreter (imports,
+    scenario, one iteration, the plan file), median of ``repeat`` runs."""
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "reactionless.cli", "plan", "--max-iterations", "1"]
+        cmd += ["--quiet", "--out", str(Path(tmp) / "p.npz")]
+        for _ in range(repeat):
+            t = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=False, cwd=tmp)
+            times.append(time.perf_counter() - t)
+    return {"runs_s": times, "median_s": statistics.median(times)}
+
+
+def default_preset(seeds: int) -> dict:
+    """The symmetric 6-feature plan with the default preset (the user's; the paper preset's is
+    the ``symmetric:6`` Table II row)."""
+    return _summary(_plans("symmetric", None, "default", seeds))
+
+
+def hard_suite(seeds: int) -> dict:
+    """Every scenario of the hard suite with its own preset: median plan time over seeds."""
+    out = {}
+    for name in builtin_scenarios("hard"):
+        out[name] = _summary(_plans(name, None, None, seeds))
+    return out
 
 
 def stage_breakdown() -> dict:
@@ -226,33 +282,72 @@ def memory_per_node(nodes: int) -> dict:
 
 
 def table_rows(seeds: int) -> dict:
-    out = {}
-    for name, nf in ROWS:
-        sc = load_scenario(name, features=nf)
-        planner = ImageSpaceRRT(sc.system(), sc.options)
-        ts = [
-            planner.plan(sc.q_init, sc.desired_features, seed=s).stats.wall_time_s
-            for s in range(seeds)
-        ]
-        out[f"{name}:{nf}"] = statistics.median(ts)
-    return out
+    """Every Table II row with the paper preset (the shipped files name it)."""
+    return {f"{name}:{nf}": _summary(_plans(name, nf, None, seeds)) for name, nf in ROWS}
 
 
-def report(res: dict) -> str:
-    m, f, p = res["machine"], res["floor"], res["per_iteration"]
-    ratio = p["per_iteration_us_median"] / f["floor_us"]
+def _targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
+    """(target, measured, bound, met) rows; ``met`` is ``None`` for "not measured"."""
+    f, p, d = res["floor"], res["per_iteration"], res["default_preset"]
+    ratio = p["per_evaluation_us_median"] / f["floor_us"]
     sc = res["tree_scaling"]["per_iteration_us"]
     sizes = sorted(sc, key=int)
     growth = sc[sizes[-1]] / sc[sizes[0]]
     mem = res["memory"]["bytes_per_node"]
-    targets = [
+    n = len(p["runs"])
+    rows: list[tuple[str, str, str, bool | None]] = [
         (
-            "symmetric 6-feature plan, median",
+            "planner time per law evaluation / floor (symmetric 6, paper preset)",
+            f"{ratio:.2f}x",
+            "<= 1.0x",
+            ratio <= 1.0,
+        ),
+        (
+            f"symmetric 6 features, default preset, median plan time ({len(d['runs'])} seeds)",
+            f"{d['plan_time_s_median']:.3f} s",
+            "<= 0.1 s",
+            d["plan_time_s_median"] <= 0.1,
+        ),
+    ]
+    for row, v in res["table_rows"].items():
+        rows.append(
+            (
+                f"Table II {row}, paper preset, median plan time ({len(v['runs'])} seeds)",
+                f"{v['plan_time_s_median']:.3f} s",
+                "<= 0.3 s",
+                v["plan_time_s_median"] <= 0.3,
+            )
+        )
+    hard = res.get("hard_suite")
+    if hard:
+        worst = max(hard, key=lambda k: hard[k]["plan_time_s_median"])
+        t = hard[worst]["plan_time_s_median"]
+        k = len(hard[worst]["runs"])
+        rows.append(
+            (
+                f"hard suite, every scenario's median plan time ({k} seeds)",
+                f"{t:.3f} s (slowest: {worst})",
+                "<= 2 s",
+                t <= 2.0,
+            )
+        )
+    else:
+        rows.append(
+            ("hard suite, every scenario's median plan time", "not measured", "<= 2 s", None)
+        )
+    rows += [
+        (
+            f"symmetric 6-feature plan, paper preset, median ({n} seeds)",
             f"{p['plan_time_s_median']:.3f} s",
             "<= 0.5 s",
             p["plan_time_s_median"] <= 0.5,
         ),
-        ("planner time per iteration / floor", f"{ratio:.2f}x", "<= 2x", ratio <= 2.0),
+        (
+            "planner time per iteration / floor",
+            f"{p['per_iteration_us_median'] / f['floor_us']:.2f}x",
+            "<= 2x",
+            p["per_iteration_us_median"] / f["floor_us"] <= 2.0,
+        ),
         (
             f"per iteration at {sizes[-1]} / {sizes[0]} nodes",
             f"{growth:.2f}x",
@@ -261,6 +356,35 @@ def report(res: dict) -> str:
         ),
         ("memory per tree node", f"{mem:.0f} B", "<= 2048 B", mem <= 2048),
     ]
+    return rows
+
+
+def _met(ok: bool | None) -> str:
+    return "not measured" if ok is None else ("met" if ok else "**not met**")
+
+
+def _plan_table(entries: dict) -> list[str]:
+    L = [
+        "| scenario | plan time [s] | iterations | law evaluations / iteration | µs per "
+        "evaluation | µs per iteration | successes |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for k, v in entries.items():
+        L.append(
+            f"| {k} | {v['plan_time_s_median']:.3f} | {v['iterations_median']:.0f} | "
+            f"{v['evaluations_per_iteration_median']:.2f} | {v['per_evaluation_us_median']:.0f} | "
+            f"{v['per_iteration_us_median']:.0f} | {v['successes']}/{len(v['runs'])} |"
+        )
+    return L
+
+
+def report(res: dict) -> str:
+    m, f, p, d = res["machine"], res["floor"], res["per_iteration"], res["default_preset"]
+    ratio = p["per_evaluation_us_median"] / f["floor_us"]
+    sc = res["tree_scaling"]["per_iteration_us"]
+    sizes = sorted(sc, key=int)
+    mem = res["memory"]["bytes_per_node"]
+    targets = _targets(res)
     res["targets"] = [
         {"target": t, "measured": v, "bound": b, "met": ok} for t, v, b, ok in targets
     ]
@@ -269,18 +393,19 @@ def report(res: dict) -> str:
         "",
         f"Generated by `python -m benchmarks` ({'quick' if res['quick'] else 'full'} run) on "
         f"{m['date']}: {m['cpu']}, {m['cores']} cores, Python {m['python']}, NumPy {m['numpy']}, "
-        f"Pinocchio {m['pinocchio']}; BLAS: {', '.join(m['blas']) or 'unknown'}. All figures below "
-        "come from this one run; medians of repeats.",
+        f"Pinocchio {m['pinocchio']}; BLAS: {', '.join(m['blas']) or 'unknown'}; load average "
+        f"{m['load']} at the start. All figures below come from this one run; medians of "
+        "repeats; plan times are wall times of `ImageSpaceRRT.plan` (results included).",
         "",
         "## Targets",
         "",
         "| target | measured | bound | met |",
         "|---|---|---|---|",
     ]
-    L += [f"| {t} | {v} | {b} | {'met' if ok else '**not met**'} |" for t, v, b, ok in targets]
+    L += [f"| {t} | {v} | {b} | {_met(ok)} |" for t, v, b, ok in targets]
     L += [
         "",
-        "## The floor: the bare work of one extension",
+        "## The floor: the bare work of one law evaluation",
         "",
         "Called directly in a tight loop at one configuration of the symmetric scenario.",
         "",
@@ -290,10 +415,31 @@ def report(res: dict) -> str:
         f"| vision: projection, exact moments and interaction matrix of both targets | {f['vision_us']:.1f} |",
         f"| the two pseudo-inverses of the law (SVD of J1 6x14 and of J_s 3x14) | {f['pseudo_inverses_us']:.1f} |",
         f"| **floor (all three)** | **{f['floor_us']:.1f}** |",
+        f"| (not in the floor) the law as evaluated now: one QR of [J1; I~_bm] | {f['law_map_us']:.1f} |",
+        f"| (not in the floor) one whole `EyeInHandSystem.evaluate` | {f['system_evaluate_us']:.1f} |",
         "",
-        f"Planner, symmetric scenario, 6 features: **{p['per_iteration_us_median']:.0f} µs per "
-        f"iteration** (median over {len(p['runs'])} seeds; wall time / iterations, results "
-        f"included), **{ratio:.2f}x the floor**; plan time median {p['plan_time_s_median']:.3f} s.",
+        f"Planner, symmetric scenario, 6 features, paper preset: **{p['per_evaluation_us_median']:.0f} "
+        f"µs per law evaluation** ({ratio:.2f}x the floor), "
+        f"{p['evaluations_per_iteration_median']:.2f} evaluations and "
+        f"{p['per_iteration_us_median']:.0f} µs per iteration (medians over {len(p['runs'])} "
+        f"seeds; wall time / evaluations, everything of the planner included). Default preset: "
+        f"{d['per_evaluation_us_median']:.0f} µs per evaluation, "
+        f"{d['evaluations_per_iteration_median']:.2f} evaluations and "
+        f"{d['per_iteration_us_median']:.0f} µs per iteration.",
+        "",
+        "| preset (symmetric, 6 features) | plan time [s] | iterations | law evaluations / "
+        "iteration | µs per evaluation | µs per iteration | successes |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    L += _plan_table({"paper": p, "default": d})[2:]
+    st = res["startup"]
+    L += [
+        "",
+        "## Start-up",
+        "",
+        f"`reactionless plan --max-iterations 1` in a fresh interpreter (imports, scenario, one "
+        f"iteration, the plan file; no plotting code is imported without `--figures`): "
+        f"**{st['median_s']:.2f} s** (median of {len(st['runs_s'])}).",
         "",
         "## Where an iteration goes (cProfile, one plan)",
         "",
@@ -318,12 +464,15 @@ def report(res: dict) -> str:
         f"Peak memory per node: {mem:.0f} bytes (tracemalloc, {res['memory']['nodes']:,} nodes, "
         "symmetric, 6 features).",
         "",
-        "## Table II rows: total plan time, median over seeds",
+        "## Table II rows, paper preset: medians over seeds",
         "",
-        "| row | plan time [s] |",
-        "|---|---|",
     ]
-    L += [f"| {k} | {v:.3f} |" for k, v in res["table_rows"].items()]
+    L += _plan_table(res["table_rows"])
+    L += ["", "## Hard suite, each scenario's own preset: medians over seeds", ""]
+    if res.get("hard_suite"):
+        L += _plan_table(res["hard_suite"])
+    else:
+        L.append("Not measured in this run (`--hard-seeds 0` or `--quick`).")
     L.append("")
     return "\n".join(L)
 
@@ -341,24 +490,39 @@ def main(argv: list[str] | None = None) -> int:
         help="Markdown report (default docs/performance.md; quick runs: none)",
     )
     ap.add_argument("--json", default=None, help="JSON results (default benchmarks/results.json)")
+    ap.add_argument("--seeds", type=int, default=20, help="seeds per target plan (default 20)")
+    ap.add_argument(
+        "--hard-seeds",
+        type=int,
+        default=3,
+        help="seeds per hard-suite scenario (default 3; 0: not measured; quick runs: 0)",
+    )
     args = ap.parse_args(argv)
     q = args.quick
+    seeds = 1 if q else args.seeds
+    hard_seeds = 0 if q else args.hard_seeds
     res = {"quick": q, "machine": machine()}
+    t0 = time.perf_counter()
     steps = [
         ("floor", lambda: floor(200 if q else 3000)),
-        ("per_iteration", lambda: per_iteration(1 if q else 10)),
+        ("table_rows", lambda: table_rows(seeds)),
+        ("default_preset", lambda: default_preset(seeds)),
+        ("startup", lambda: startup(1 if q else 5)),
         ("stages", stage_breakdown),
         (
             "tree_scaling",
             lambda: tree_scaling((200, 600) if q else (1000, 10000, 100000), 100 if q else 1000),
         ),
         ("memory", lambda: memory_per_node(300 if q else 20000)),
-        ("table_rows", lambda: table_rows(1 if q else 10)),
     ]
+    if hard_seeds > 0:
+        steps.append(("hard_suite", lambda: hard_suite(hard_seeds)))
     for name, fn in steps:
         t = time.perf_counter()
         res[name] = fn()
         print(f"{name}: {time.perf_counter() - t:.1f} s", file=sys.stderr)
+    res["per_iteration"] = res["table_rows"]["symmetric:6"]
+    res["runtime_s"] = time.perf_counter() - t0
     md = report(res)
     out = args.out or (None if q else str(ROOT / "docs" / "performance.md"))
     if out:

@@ -171,3 +171,31 @@ def observe_reference(
     )
 
 
+def momentum_maps_reference(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(base_map, S, I~_bm)`` by matrix inversion (before issue 13): ``base_map =
+    -H_b^{-1} H_bm``, ``S = ((H_b^{-1})_ww)^{-1}``, ``I~_bm = -S base_map[3:]``."""
+    Hb_inv = np.linalg.inv(M[:6, :6])
+    base_map = -(Hb_inv @ M[:6, 6:])
+    S = np.linalg.inv(Hb_inv[3:, 3:])
+    return base_map, S, -(S @ base_map[3:])
+
+
+def law_reference(J1: np.ndarray, Ibm: np.ndarray) -> tuple[np.ndarray, float, int, int]:
+    """``(J_r, mu, rank J1, rank J_s)`` of eq. 6 and 9 from the two truncated SVDs."""
+    from reactionless.servo import svd_pinv
+
+    J1_pinv, _, Vr, r1 = svd_pinv(J1)
+    Js = Ibm - (Ibm @ Vr.T) @ Vr
+    Js_pinv, sig, _, r2 = svd_pinv(Js)
+    J_r = J1_pinv - Js_pinv @ (Ibm @ J1_pinv)
+    return J_r, float(np.prod(sig)), r1, r2
+
+
+def observations_reference(system, q: np.ndarray) -> list[dict]:
+    """Every camera's observation at ``q``, one camera at a time, by the old ``observe``."""
+    poses = system.robot.camera_poses(q)
+    return [
+        observe_reference(m.camera, m.target, M, sp)
+        for m, M, sp in zip(system.mounts, poses, system.specs, strict=True)
+    ]
+

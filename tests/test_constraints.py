@@ -67,18 +67,15 @@ def test_collapsed_target_is_out_of_view(sym, state):
     assert _check(sym, replace(state, observations=tuple(obs))) == "field_of_view"
 
 
-@pytest.mark.parametrize(("cam", "axis", "side"), [(0, 0, 0), (0, 1, 1), (1, 0, 1), (1, 1, 0)])
-def test_each_image_border_with_its_margin(sym, state, cam, axis, side):
-    """A corner moved exactly onto the border shrunk by the margin is inside; a hair beyond is
-    out, on each side of each image axis."""
-    c = sym.mounts[cam].camera
+@pytest.mark.parametrize("cam", [0, 1])
+def test_each_image_border_with_its_margin(sym, state, cam):
+    """A view whose nearest corner lies exactly the margin inside the border is inside; a hair
+    less is out, for each camera (``Observation.inset``, the corners' distance to the nearest
+    border, is checked against the corners on every border in test_fast_path.py)."""
     mg = 3.0
-    bound = (-0.5 + mg) if side == 0 else ((c.width, c.height)[axis] - 0.5 - mg)
-    for delta, expected in ((0.0, None), (1e-6, "field_of_view")):
+    for inset, expected in ((mg, None), (mg - 1e-6, "field_of_view")):
         obs = list(state.observations)
-        corners = obs[cam].corners_px.copy()
-        corners[2, axis] = bound + (-delta if side == 0 else delta)
-        obs[cam] = replace(obs[cam], corners_px=corners)
+        obs[cam] = replace(obs[cam], inset=inset)
         assert _check(sym, replace(state, observations=tuple(obs)), image_margin=mg) == expected
 
 

@@ -33,7 +33,7 @@ class Constraints:
             system.robot.velocity_limit, options.joint_velocity_limit
         )
         # field-of-view bounds per camera [px]: PinholeCamera.contains with the image margin
-        mg = options.image_margin
+        mg = self._margin = options.image_margin
         self._fov = [
             (
                 np.array([-0.5 + mg, -0.5 + mg]),
@@ -54,9 +54,9 @@ class Constraints:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
         if not self.joints_ok(st.robot.q[7:]):
             return "joint_limit"
-        for (lo, hi), o in zip(self._fov, st.observations, strict=True):
-            c = o.corners_px
-            if not (o.in_front and o.moments_norm.m00 > 0.0 and ((c >= lo) & (c <= hi)).all()):
+        # every corner at least the margin inside every image border: Observation.inset [px]
+        for o in st.observations:
+            if not (o.in_front and o.moments_norm.m00 > 0.0 and o.inset >= self._margin):
                 return "field_of_view"
         law = st.law
         # finite numbers: a sum is finite iff every term is (an overflow to inf counts as not

@@ -36,12 +36,13 @@ planner's extension of a node.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from reactionless.errors import NumericalError
+from reactionless.errors import ConfigurationError, NumericalError
 from reactionless.planner.constraints import Constraints
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 
@@ -148,15 +149,16 @@ def law_step(
 
     def f(q: np.ndarray) -> np.ndarray:
         nonlocal count
-        if not np.all(np.isfinite(q)):
-            raise NumericalError("non-finite stage configuration")
         count += 1
-        st = system.evaluate(q, reference)
+        try:
+            st = system.evaluate(q, reference)
+        except ConfigurationError as exc:  # a non-finite stage configuration
+            raise NumericalError("non-finite stage configuration") from exc
         v = reactionless_velocity(st.law.J_r, st.B_r, sdot)
         add = extra_at(st) if extra_at is not None else None
         if add is not None:
             v = v + add
-        if not np.all(np.isfinite(v)):
+        if not math.isfinite(v.sum()):  # a sum is finite iff every term is (or it overflows)
             raise NumericalError("non-finite stage velocity")
         if constraints is not None:
             cause = constraints.check(st) or ("" if constraints.rates_ok(v[6:]) else "joint_rate")
@@ -168,10 +170,15 @@ def law_step(
     Y2 = robot.integrate(q0, F1, h / 2)
     F2 = f(Y2)
     F3 = f(robot.integrate(q0, F2, h / 2))
-    F4 = f(robot.integrate(Y2, F3 - F1 / 2, h))
-    mid = (F2 + F3) / 6
-    q1 = robot.integrate(robot.integrate(q0, F1 / 4 + mid - F4 / 12, h), -F1 / 12 + mid + F4 / 4, h)
+    F4 = f(robot.integrate(Y2, F3 - 0.5 * F1, h))
+    # the two exponents of the last line of CF4 in one product (module docstring)
+    E = _CF4_OUT @ np.stack([F1, F2, F3, F4])
+    q1 = robot.integrate(robot.integrate(q0, E[0], h), E[1], h)
     return q1, 3
+
+
+#: The exponents of CF4's update, ``q1 = q0 exp(h E[0]) exp(h E[1])`` with ``E = W [F1..F4]``.
+_CF4_OUT = np.array([[1 / 4, 1 / 6, 1 / 6, -1 / 12], [-1 / 12, 1 / 6, 1 / 6, 1 / 4]])
 
 
 def integrate_step(
@@ -213,7 +220,7 @@ def integrate_step(
         add = extra if k == 0 else (extra_at(rows[-1].state) if extra_at is not None else None)
         if add is not None:
             v = v + add
-        if not np.all(np.isfinite(v)):
+        if not math.isfinite(v.sum()):
             return Step(cause="numerical", evaluations=evals)
         if not constraints.rates_ok(v[6:]):
             return Step(cause="joint_rate", evaluations=evals)
@@ -226,7 +233,7 @@ def integrate_step(
         except NumericalError:
             return Step(cause="numerical", evaluations=evals + 3)
         evals += n_eval
-        if not np.all(np.isfinite(q)):
+        if not math.isfinite(q.sum()):
             return Step(cause="numerical", evaluations=evals)
         if not constraints.joints_ok(q[7:]):
             return Step(cause="joint_limit", evaluations=evals)

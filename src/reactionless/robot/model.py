@@ -244,7 +244,7 @@ class FreeFloatingRobot:
         momentum maps of DESIGN section 2, each computed exactly once."""
         model, data = self.model, self._data
         q = np.array(q, dtype=float)  # owned copy
-        if q.shape != (model.nq,) or not math.isfinite(float(q @ q)):
+        if q.shape != (model.nq,) or not math.isfinite(q @ q):
             raise ConfigurationError(f"configuration must be {model.nq} finite numbers")
         # crba with the WORLD convention also fills the joint Jacobians used by getFrameJacobian.
         M = self._mass_matrix(q, pin.Convention.WORLD)
@@ -389,11 +389,11 @@ def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     U, info = _potrf(M[:6, :6], lower=0, clean=1)
     if info != 0:
         raise NumericalError("the base inertia block H_b is singular")
-    X, info = _potrs(U, M[:6, 6:])
+    X, info = _potrs(U, M[:6, 6:])  # H_b^{-1} H_bm
     base_map = -X
     Uw = U[3:, 3:]
     S = Uw.T @ Uw
-    return base_map, S, -(S @ base_map[3:])
+    return base_map, S, S @ X[3:]
 
 
 def builtin_urdf(variant: str = "table1") -> str:

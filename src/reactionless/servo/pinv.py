@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.blas import dtrmm as _trmm
 from scipy.linalg.lapack import dgeqrf as _geqrf
 from scipy.linalg.lapack import dgesdd as _gesdd
 from scipy.linalg.lapack import dorgqr as _orgqr
@@ -99,37 +100,27 @@ def qr_pinv(
     ``(D A)^T = Q R`` and the row scales ``d`` of ``D``; the singular values of ``A`` multiply to
     ``|prod(r)| / prod(d)``, and those of a trailing block of rows projected on the null space
     of the leading rows to ``|prod(r[i:])| / prod(d[i:])``. ``None`` also for a damped policy, a
-    non-finite ``A`` (its rows' squared norms are then not finite) or a zero row.
+    non-finite ``A`` or a zero row.
     """
     if policy.damping > 0.0:
         return None
     m = A.shape[0]
     norms2 = np.einsum("ij,ij->i", A, A)
-    if not (math.isfinite(float(norms2.sum())) and norms2.min() > 0.0):
+    if not (norms2.min() > 0.0 and math.isfinite(norms2.sum())):  # a zero row, NaN or inf
         return None
-    d = 1.0 / np.sqrt(norms2)
+    d = norms2**-0.5
     qr, tau, _, info = _geqrf((A * d[:, None]).T)  # (n, m), Fortran order: no copy
     if info != 0:
         return None
     rcond, info = _trcon(qr[:m], norm="1")  # reads the upper triangle, R
     if info != 0 or not rcond >= policy.guard_rcond:
         return None
-    # R^{-1} of the upper triangle (the reflectors below it masked out); dtrtrs (solving
-    # R^T Z = I) was measured at 4-28 ms per call here, OpenBLAS threads contending on a loaded
-    # machine; dtrtri takes microseconds
-    R_inv, info = _trtri(qr[:m] * _upper(m))
+    # R^{-1} from the upper triangle, then Q R^{-T} reading only R^{-1}'s upper triangle (the
+    # reflectors below it are never read); dtrtrs (solving R^T Z = I) was measured at 4-28 ms
+    # per call on a loaded machine (OpenBLAS threads contending), dtrtri in microseconds
+    R_inv, info = _trtri(qr[:m])
     Q, _, info2 = _orgqr(qr, tau)
     if info != 0 or info2 != 0:
         return None
-    return (Q @ R_inv.T) * d, qr.diagonal().copy(), d
-
-
-_UPPER: dict[int, np.ndarray] = {}
-
-
-def _upper(m: int) -> np.ndarray:
-    """The (m, m) mask of the upper triangle (ones on and above the diagonal), cached."""
-    u = _UPPER.get(m)
-    if u is None:
-        u = _UPPER[m] = np.triu(np.ones((m, m)))
-    return u
+    A_pinv = _trmm(1.0, R_inv, Q, side=1, trans_a=1)
+    return A_pinv * d, qr.diagonal(), d

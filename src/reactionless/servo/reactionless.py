@@ -114,7 +114,7 @@ class ReactionlessLaw:
         """
         Ibm = coupling_inertia
         m = J1.shape[0]
-        fast = qr_pinv(np.vstack([J1, Ibm]), self.pinv)
+        fast = qr_pinv(np.concatenate([J1, Ibm]), self.pinv)
         if fast is not None:
             # both tasks exact: the first m columns of [J1; I~_bm]^+ (module docstring); every
             # factor finite and well conditioned, so J_r is finite

@@ -26,6 +26,7 @@ the nearest corner lies inside that border (negative outside), so a margin check
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -344,4 +345,11 @@ def observe(
     Raises:
         VisionError: only for a configuration error: ``spec.corner`` out of range.
     """
-    return Views((camera,), (target,), (spec,)).observe((oMc,), (alpha_ref,))[0][0]
+    return _single(camera, target, spec).observe((oMc,), (alpha_ref,))[0][0]
+
+
+@functools.lru_cache(maxsize=256)
+def _single(camera: PinholeCamera, target: PlanarTarget, spec: FeatureSpec) -> Views:
+    """The one-camera :class:`Views` of ``observe`` (built once per camera, target and spec:
+    cameras and specs compare by value, targets by identity)."""
+    return Views((camera,), (target,), (spec,))

@@ -1,0 +1,205 @@
+"""The fast path of one law evaluation (issue 13) against the slow reference of
+``reference_chain.py`` (the code before it): per-step quantities agree to 1e-10 relative at fixed
+configurations, for 6 and 10 features, the orientation feature, a one-camera robot and targets
+with different corner counts; the law's QR fast path and its SVD fallback are both exercised.
+Speed is never asserted here (``python -m benchmarks`` reports it)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from conftest import random_configuration
+from reactionless.robot import FreeFloatingRobot
+from reactionless.robot.model import builtin_urdf
+from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
+from reactionless.servo.pinv import qr_pinv
+from reactionless.vision import FeatureSpec, PlanarTarget
+from reference_chain import law_reference, momentum_maps_reference, observations_reference
+from test_chain import system_seeing_targets
+
+RTOL = 1e-10
+
+
+def _rel(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
+
+
+def _hexagon_system(robot, q, rng, spec):
+    """The cameras of ``system_seeing_targets``, the last one looking at a hexagon (corner
+    counts differ between cameras: the fused projection pads the shorter target)."""
+    base = system_seeing_targets(robot, q, rng, FeatureSpec())
+    last = base.mounts[-1]
+    c = last.target.corners.mean(axis=0)
+    e1 = last.target.corners[1] - last.target.corners[0]
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(last.target.normal, e1)
+    ang = np.arange(6) * np.pi / 3 + 0.1
+    hexagon = PlanarTarget(c + 0.2 * (np.cos(ang)[:, None] * e1 + 0.8 * np.sin(ang)[:, None] * e2))
+    mounts = [*base.mounts[:-1], CameraMount(last.name, last.frame, last.camera, hexagon)]
+    return EyeInHandSystem(robot, mounts, spec)
+
+
+CASES = {
+    "6": ("two", FeatureSpec(), system_seeing_targets),
+    "10": ("two", FeatureSpec(corner=2), system_seeing_targets),
+    "8-orientation": ("two", FeatureSpec(orientation=True), system_seeing_targets),
+    "10-orientation-corner": ("two", (FeatureSpec(1, True), FeatureSpec()), system_seeing_targets),
+    "hexagon": ("two", (FeatureSpec(corner=2), FeatureSpec(corner=5)), _hexagon_system),
+    "one-camera": ("one", FeatureSpec(3, True), system_seeing_targets),
+}
+
+
+@pytest.fixture(scope="module")
+def robots():
+    return {
+        "two": FreeFloatingRobot.builtin("table1"),
+        "one": FreeFloatingRobot(builtin_urdf("table1"), ["arm1_camera"]),
+    }
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_per_step_quantities_agree_with_the_reference(robots, case):
+    """Features, interaction matrices, corners, moments, the momentum maps, J_g, J1, J_r, the
+    base twist per unit feature rate B_r and mu, at random configurations."""
+    which, spec, build = CASES[case]
+    robot = robots[which]
+    rng = np.random.default_rng(1300 + len(case))
+    fast = 0
+    for _ in range(8):
+        q = random_configuration(robot, rng)
+        system = build(robot, q, rng, spec)
+        st = system.evaluate(q)
+        ref = observations_reference(system, q)
+        for o, r in zip(st.observations, ref, strict=True):
+            for key in ("values", "L", "corners_px", "depths", "points_cam", "plane"):
+                assert _rel(getattr(o, key), r[key]) < RTOL, key
+            assert (o.in_front, o.in_image) == (r["in_front"], r["in_image"])
+            mo, mr = o.moments_norm, r["moments_norm"]
+            mom = [mo.m00, mo.m10, mo.m01, *mo.centred]
+            assert _rel(mom, [mr.m00, mr.m10, mr.m01, *mr.centred]) < RTOL
+            assert _rel([mo.m20, mo.m11, mo.m02], [mr.m20, mr.m11, mr.m02]) < RTOL
+        assert _rel(st.features, np.concatenate([r["values"] for r in ref])) < RTOL
+        M = st.robot.mass_matrix
+        base_map, S, coupling = momentum_maps_reference(M)
+        assert _rel(st.robot.base_map, base_map) < RTOL
+        assert _rel(st.robot.base_rotational_inertia, S) < RTOL
+        assert _rel(st.robot.coupling_inertia, coupling) < RTOL
+        for J, G in zip(st.robot.camera_jacobians, st.robot.generalized_jacobians, strict=True):
+            assert _rel(G, J[:, 6:] + J[:, :6] @ base_map) < RTOL
+        Gs = st.robot.generalized_jacobians
+        J1 = np.vstack([r["L"] @ G for r, G in zip(ref, Gs, strict=True)])
+        assert _rel(st.J1, J1) < RTOL
+        # the law from the same inputs (an ill-conditioned J1 amplifies its last-bit
+        # differences: cond 2e5 turns 1e-16 into 2e-10, whichever implementation)
+        J_r, mu, r1, r2 = law_reference(st.J1, st.robot.coupling_inertia)
+        assert (st.law.primary_rank, st.law.secondary_rank) == (r1, r2)
+        if r1 < system.m or r2 < 3:
+            continue
+        assert _rel(st.law.J_r, J_r) < RTOL
+        assert _rel(st.B_r, st.robot.base_map @ J_r) < RTOL  # base twist per unit feature rate
+        assert abs(st.mu / mu - 1.0) < RTOL
+        fast += qr_pinv(np.concatenate([st.J1, st.robot.coupling_inertia])) is not None
+    assert fast > 0  # the fast path was compared, not only the fallback
+
+
+def test_inset_is_the_distance_to_the_nearest_border(robot):
+    """``Observation.inset`` (the field-of-view constraint's number) is the smallest distance of
+    a corner to any of the four image borders, negative outside; every border is the nearest
+    one in some view."""
+    rng = np.random.default_rng(1301)
+    nearest = set()
+    for _ in range(60):
+        q = random_configuration(robot, rng)
+        system = system_seeing_targets(robot, q, rng, FeatureSpec())
+        for o, m in zip(system.observe(robot.camera_poses(q)), system.mounts, strict=True):
+            c = o.corners_px
+            w, h = m.camera.width - 0.5, m.camera.height - 0.5
+            sides = np.stack([c[:, 0] + 0.5, c[:, 1] + 0.5, w - c[:, 0], h - c[:, 1]])
+            assert o.inset == pytest.approx(sides.min(), abs=1e-9)
+            assert o.in_image == (sides.min() >= 0.0)
+            nearest.add(int(np.argmin(sides.min(axis=1))))
+    assert nearest == {0, 1, 2, 3}
+
+
+def _near_singular_j1(rng, n=14, m=6, eps=1e-9):
+    """A J1 (m, n) whose last row is the first within ``eps`` (numerically rank m - 1)."""
+    J1 = rng.normal(size=(m, n)) * 100.0
+    J1[-1] = J1[0] + eps * rng.normal(size=n)
+    return J1
+
+
+def test_the_guard_refuses_a_nearly_singular_law_and_the_svd_takes_over(robot):
+    """Nearly parallel rows of J1: the QR fast path refuses, and the law's result is the
+    reference's (rank and all); a well-conditioned J1 takes the fast path."""
+    rng = np.random.default_rng(1302)
+    C = robot.evaluate(robot.home()).coupling_inertia
+    law = ReactionlessLaw()
+    J1 = _near_singular_j1(rng)
+    A = np.concatenate([J1, C])
+    assert qr_pinv(A) is None
+    mp = law.map(J1, C)
+    J_r, mu, r1, r2 = law_reference(J1, C)
+    assert (mp.primary_rank, mp.secondary_rank) == (r1, r2) == (5, 3)
+    assert not mp.regular
+    np.testing.assert_array_equal(mp.J_r, J_r)  # the fallback IS the reference
+    assert mp.mu == mu
+    # the guard at its bound: cond(D A) about 1e3 passes, about 1e7 does not
+    good = rng.normal(size=(6, 14))
+    assert qr_pinv(np.concatenate([good, C])) is not None
+    bad = good.copy()
+    bad[-1] = bad[0] + 1e-7 * rng.normal(size=14)
+    assert qr_pinv(np.concatenate([bad, C])) is None
+
+
+def test_both_branches_give_the_same_law(robot):
+    """At the same well-conditioned configurations the fast path (default policy) and the SVD
+    fallback (a guard no matrix passes) agree to 1e-10 relative, mu included."""
+    rng = np.random.default_rng(1303)
+    fast_law = ReactionlessLaw()
+    svd_law = ReactionlessLaw(PinvPolicy(guard_rcond=2.0))  # rcond <= 1 always: never fast
+    for spec in (FeatureSpec(), FeatureSpec(corner=0)):
+        for _ in range(5):
+            q = random_configuration(robot, rng)
+            system = system_seeing_targets(robot, q, rng, spec)
+            st = system.evaluate(q)
+            C = st.robot.coupling_inertia
+            if qr_pinv(np.concatenate([st.J1, C])) is None:
+                continue
+            a, b = fast_law.map(st.J1, C), svd_law.map(st.J1, C)
+            assert _rel(a.J_r, b.J_r) < RTOL
+            assert abs(a.mu / b.mu - 1.0) < RTOL
+            assert (a.primary_rank, a.secondary_rank) == (b.primary_rank, b.secondary_rank)
+
+
+def test_a_damped_policy_never_takes_the_fast_path():
+    rng = np.random.default_rng(1304)
+    A = rng.normal(size=(9, 14))
+    assert qr_pinv(A) is not None
+    assert qr_pinv(A, PinvPolicy(damping=1e-3)) is None
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "zero row"])
+def test_non_finite_or_zero_rows_are_refused_without_a_warning(bad):
+    A = np.random.default_rng(1305).normal(size=(9, 14))
+    if bad == "zero row":
+        A[3] = 0.0
+    else:
+        A[3, 5] = float(bad)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "invalid value" from scaling a bad row
+        assert qr_pinv(A) is None
+
+
+def test_one_camera_system_builds_and_is_reactionless(robots):
+    robot = robots["one"]
+    rng = np.random.default_rng(1306)
+    q = random_configuration(robot, rng)
+    system = system_seeing_targets(robot, q, rng, FeatureSpec(0, True))
+    st = system.evaluate(q)
+    assert len(st.observations) == 1 and system.m == 6
+    td = st.theta_dot(rng.normal(size=6))
+    assert np.linalg.norm(st.robot.coupling_inertia @ td) < 1e-10 * np.linalg.norm(td)
