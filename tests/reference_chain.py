@@ -198,4 +198,3 @@ def observations_reference(system, q: np.ndarray) -> list[dict]:
         observe_reference(m.camera, m.target, M, sp)
         for m, M, sp in zip(system.mounts, poses, system.specs, strict=True)
     ]
-

@@ -106,6 +106,9 @@ class ImageSpaceRRT:
         plan. Never raises for planning failures: the outcome says what happened.
         """
         self._law_evaluations = 0
+        # with substeps: each node's substeps (q, v, v_end, mu), kept for the result so that
+        # building the trajectory evaluates nothing (it used to replay every edge of the path)
+        self._substeps: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]] = {}
         t0 = time.perf_counter()
         o = self.options
         sys_ = self.system
@@ -286,6 +289,8 @@ class ImageSpaceRRT:
         z_store = z_meas if o.feature_update == "measured" else z_int
         drift = float(np.linalg.norm(z_int - z_meas))
         node = tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift, self._climb(st))
+        if o.substeps > 1:
+            self._substeps[node] = [(r.q, r.v, r.v_end, r.state.mu) for r in step.rows]
         return Extension(node)
 
     def _connect(
@@ -362,8 +367,8 @@ class ImageSpaceRRT:
 
     # -- results --------------------------------------------------------------------------------
     def _trajectory(self, tree: Tree, last: int, S: np.ndarray, settle_steps: int) -> Trajectory:
-        """Backtrack to the root and lay out the samples. With substeps, each edge is replayed
-        (the same operations, so the same configurations bit for bit) to emit every substep."""
+        """Backtrack to the root and lay out the samples. With substeps, each edge emits the
+        substeps kept when it was integrated (``plan``'s ``_substeps``)."""
         path = tree.path_to(last)
         n = self.options.substeps
         robot = self.system.robot
@@ -377,7 +382,7 @@ class ImageSpaceRRT:
         for row in range(1, len(path)):
             i, p = path[row], tree.parent[path[row]]
             sdot = tree.zdot[i] / S
-            steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, SystemState | None]]
+            steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, float | None]]
             climb = tree.climb[p] if self.options.mu_climb > 0 else None
             if n == 1:
                 v = reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot)
@@ -389,16 +394,14 @@ class ImageSpaceRRT:
                     if climb is not None:
                         v_end = v_end + tree.climb[i]
                 steps = [(tree.q[i], v, v_end, None)]
-            else:
-                step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], sdot, tree.z[p] / S, climb)
-                assert step.ok and np.array_equal(step.end.q, tree.q[i])
-                steps = [(r.q, r.v, r.v_end, r.state) for r in step.rows]
-            for k, (q, v, v_end, st) in enumerate(steps):
+            else:  # the substeps kept at the extension (the same numbers as a replay)
+                steps = self._substeps[int(i)]
+            for k, (q, v, v_end, mu) in enumerate(steps):
                 qs.append(np.array(q))
                 vs.append(v)
                 ves.append(v_end)
                 zdots.append(tree.zdot[i])
-                mus.append(tree.mu[i] if st is None or k == n - 1 else st.mu)
+                mus.append(tree.mu[i] if mu is None or k == n - 1 else mu)
         q = np.array(qs)
         N = len(q)
         features = self.system.features_along(q)
@@ -419,6 +422,7 @@ class ImageSpaceRRT:
         settle = counters["settle"]
         law_evaluations = self._law_evaluations  # before the replay of substeps
         traj = self._trajectory(tree, last, S, settle)
+        self._substeps = {}
         d = np.linalg.norm(tree.z[: tree.size] - S * s_d, axis=1)
         stats = PlanStats(
             iterations=iterations,
