@@ -136,16 +136,20 @@ def floor(number: int) -> dict:
     }
 
 
-def _plans(name: str, nf: int | None, preset: str | None, seeds: int) -> list[dict]:
-    """Plans of one scenario over seeds 0..seeds-1 (after one warm-up plan); ``preset``
-    replaces the file's preset (its other planner keys kept), as ``plan --preset`` does."""
+def _plans(
+    name: str, nf: int | None, preset: str | None, seeds: int, warm: bool = True
+) -> list[dict]:
+    """Plans of one scenario over seeds 0..seeds-1 (after one warm-up plan unless ``warm`` is
+    false); ``preset`` replaces the file's preset (its other planner keys kept), as
+    ``plan --preset`` does."""
     sc = load_scenario(name, features=nf)
     opts = sc.options
     if preset is not None:
         table = {k: v for k, v in sc.data.get("planner", {}).items() if k != "preset"}
         opts = PlannerOptions.from_dict(table, preset=preset)
     planner = ImageSpaceRRT(sc.system(), opts)
-    planner.plan(sc.q_init, sc.desired_features, seed=10**6)  # warm up
+    if warm:
+        planner.plan(sc.q_init, sc.desired_features, seed=10**6)
     runs = []
     for s in range(seeds):
         r = planner.plan(sc.q_init, sc.desired_features, seed=s)
@@ -193,10 +197,10 @@ def startup(repeat: int) -> dict:
     return {"runs_s": times, "median_s": statistics.median(times)}
 
 
-def default_preset(seeds: int) -> dict:
+def default_preset(seeds: int, warm: bool = True) -> dict:
     """The symmetric 6-feature plan with the default preset (the user's; the paper preset's is
     the ``symmetric:6`` Table II row)."""
-    return _summary(_plans("symmetric", None, "default", seeds))
+    return _summary(_plans("symmetric", None, "default", seeds, warm))
 
 
 def hard_suite(seeds: int) -> dict:
@@ -281,9 +285,9 @@ def memory_per_node(nodes: int) -> dict:
     }
 
 
-def table_rows(seeds: int) -> dict:
+def table_rows(seeds: int, warm: bool = True) -> dict:
     """Every Table II row with the paper preset (the shipped files name it)."""
-    return {f"{name}:{nf}": _summary(_plans(name, nf, None, seeds)) for name, nf in ROWS}
+    return {f"{name}:{nf}": _summary(_plans(name, nf, None, seeds, warm)) for name, nf in ROWS}
 
 
 def _targets(res: dict) -> list[tuple[str, str, str, bool | None]]:
@@ -505,8 +509,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     steps = [
         ("floor", lambda: floor(200 if q else 3000)),
-        ("table_rows", lambda: table_rows(seeds)),
-        ("default_preset", lambda: default_preset(seeds)),
+        ("table_rows", lambda: table_rows(seeds, warm=not q)),
+        ("default_preset", lambda: default_preset(seeds, warm=not q)),
         ("startup", lambda: startup(1 if q else 5)),
         ("stages", stage_breakdown),
         (

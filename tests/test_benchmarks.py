@@ -28,10 +28,19 @@ def test_benchmark_command_runs_quick(tmp_path):
         "tree_scaling",
         "memory",
         "table_rows",
+        "default_preset",
+        "startup",
         "targets",
     ):
         assert key in data
     assert data["floor"]["floor_us"] > 0
     assert all(r["success"] for r in data["per_iteration"]["runs"])
+    assert all(r["law_evaluations"] >= r["iterations"] for r in data["per_iteration"]["runs"])
+    assert all(r["success"] for r in data["default_preset"]["runs"])
+    assert data["startup"]["median_s"] > 0
+    bounds = {t["target"].split(" (")[0]: t["bound"] for t in data["targets"]}
+    assert bounds["planner time per law evaluation / floor"] == "<= 1.0x"
+    hard = [t for t in data["targets"] if t["target"].startswith("hard suite")]
+    assert hard and hard[0]["met"] is None  # not measured in a quick run
     text = out.read_text()
     assert "## Targets" in text and "floor" in text

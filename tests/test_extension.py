@@ -121,3 +121,18 @@ def test_non_finite_rates_are_numerical(setup):
     sdot[0] = np.nan
     step = _step(setup, sdot=sdot)
     assert not step.ok and step.cause == "numerical"
+
+
+def test_a_stage_outside_the_joint_limits_is_rejected_before_it_is_evaluated(setup):
+    """RK4 stages check the joint limits first: a stage beyond them costs no law evaluation."""
+    from reactionless.planner.extension import StageRejected, law_step
+
+    system, cons, st, sdot = setup
+    v0 = np.zeros(system.robot.nv)
+    j = 3
+    room = cons.upper[j] - st.robot.q[7 + j]
+    v0[6 + j] = 4.0 * room / 0.1  # the first stage (h/2 = 0.05 s) is 2x room beyond the limit
+    with pytest.raises(StageRejected) as exc:
+        law_step(system, st.robot.q, v0, sdot, 0.1, st.features, "rk4", cons)
+    assert exc.value.cause == "joint_limit"
+    assert exc.value.evaluations == 0

@@ -149,6 +149,8 @@ def law_step(
 
     def f(q: np.ndarray) -> np.ndarray:
         nonlocal count
+        if constraints is not None and not constraints.joints_ok(q[7:]):
+            raise StageRejected("joint_limit", count)  # the first check, before evaluating
         count += 1
         try:
             st = system.evaluate(q, reference)
