@@ -87,11 +87,11 @@ class RecordingConstraints(Constraints):
         super().__init__(system, options)
         self.seen, self.reject_at = [], reject_at
 
-    def check(self, st):
+    def check_evaluated(self, st):  # what the step calls (it checks the joint limits first)
         self.seen.append(st.robot.q)
         if len(self.seen) == self.reject_at:
             return "field_of_view"
-        return super().check(st)
+        return super().check_evaluated(st)
 
 
 def test_every_substep_is_validated(sym, setup):

@@ -54,6 +54,12 @@ class Constraints:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
         if not self.joints_ok(st.robot.q[7:]):
             return "joint_limit"
+        return self.check_evaluated(st)
+
+    def check_evaluated(self, st: SystemState) -> str | None:
+        """:meth:`check` after the joint limits, for a caller that checked them (``joints_ok``)
+        before evaluating the state (the extension step does, to spend no evaluation on a
+        configuration beyond them)."""
         # every corner at least the margin inside every image border: Observation.inset [px]
         for o in st.observations:
             if not (o.in_front and o.moments_norm.m00 > 0.0 and o.inset >= self._margin):

@@ -163,7 +163,9 @@ def law_step(
         if not math.isfinite(v.sum()):  # a sum is finite iff every term is (or it overflows)
             raise NumericalError("non-finite stage velocity")
         if constraints is not None:
-            cause = constraints.check(st) or ("" if constraints.rates_ok(v[6:]) else "joint_rate")
+            cause = constraints.check_evaluated(st) or (
+                "" if constraints.rates_ok(v[6:]) else "joint_rate"
+            )
             if cause:
                 raise StageRejected(cause, count)
         return v
@@ -244,7 +246,7 @@ def integrate_step(
             st = system.evaluate(q, reference)
         except NumericalError:
             return Step(cause="numerical", evaluations=evals)
-        cause = constraints.check(st)
+        cause = constraints.check_evaluated(st)  # the joint limits were checked above
         if cause:
             return Step(cause=cause, evaluations=evals)
         if integrator == "euler":
