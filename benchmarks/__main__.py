@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import json
+import math
 import os
 import platform
 import pstats
@@ -140,14 +141,15 @@ def _plans(
     name: str, nf: int | None, preset: str | None, seeds: int, warm: bool = True
 ) -> list[dict]:
     """Plans of one scenario over seeds 0..seeds-1 (after one warm-up plan unless ``warm`` is
-    false); ``preset`` replaces the file's preset (its other planner keys kept), as
-    ``plan --preset`` does."""
+    false), without a wall-time budget (iteration budgets as the file says); ``preset`` replaces
+    the file's preset (its other planner keys kept), as ``plan --preset`` does."""
     sc = load_scenario(name, features=nf)
     opts = sc.options
     if preset is not None:
         table = {k: v for k, v in sc.data.get("planner", {}).items() if k != "preset"}
         opts = PlannerOptions.from_dict(table, preset=preset)
-    planner = ImageSpaceRRT(sc.system(), opts)
+    # no wall-time budget: a loaded machine must not turn a slow plan into a failed one
+    planner = ImageSpaceRRT(sc.system(), replace(opts, time_limit=math.inf))
     if warm:
         planner.plan(sc.q_init, sc.desired_features, seed=10**6)
     runs = []
@@ -213,7 +215,7 @@ def hard_suite(seeds: int) -> dict:
 
 def stage_breakdown() -> dict:
     sc = load_scenario("symmetric")
-    planner = ImageSpaceRRT(sc.system(), sc.options)
+    planner = ImageSpaceRRT(sc.system(), replace(sc.options, time_limit=math.inf))
     prof = cProfile.Profile()
     prof.enable()
     res = planner.plan(sc.q_init, sc.desired_features, seed=0)
