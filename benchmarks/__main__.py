@@ -479,7 +479,7 @@ def report(res: dict) -> str:
         L += _plan_table(res["hard_suite"])
     else:
         L.append("Not measured in this run (`--hard-seeds 0` or `--quick`).")
-    L.append("")
+    L += ["", f"This benchmark run took {res['runtime_s']:.0f} s.", ""]
     return "\n".join(L)
 
 

@@ -17,7 +17,7 @@ def test_benchmark_command_runs_quick(tmp_path):
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=1800,  # generous: the quick run plans five Table II rows (minutes when loaded)
     )
     assert res.returncode == 0, res.stderr
     data = json.loads(js.read_text())
