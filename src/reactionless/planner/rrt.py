@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -382,7 +382,7 @@ class ImageSpaceRRT:
         for row in range(1, len(path)):
             i, p = path[row], tree.parent[path[row]]
             sdot = tree.zdot[i] / S
-            steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, float | None]]
+            steps: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, float | None]]
             climb = tree.climb[p] if self.options.mu_climb > 0 else None
             if n == 1:
                 v = reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot)
