@@ -203,3 +203,49 @@ def test_one_camera_system_builds_and_is_reactionless(robots):
     assert len(st.observations) == 1 and system.m == 6
     td = st.theta_dot(rng.normal(size=6))
     assert np.linalg.norm(st.robot.coupling_inertia @ td) < 1e-10 * np.linalg.norm(td)
+
+
+def test_substeps_kept_with_their_node_are_those_a_replay_gives():
+    """With ``substeps = 2`` the trajectory is built from the substeps kept at each extension
+    (nothing is evaluated again): they equal, bit for bit, a replay of every edge of the path
+    from its parent (what building the trajectory used to do)."""
+    import math
+    from dataclasses import replace
+
+    from reactionless.planner import ImageSpaceRRT, integrate_step
+    from reactionless.scenario import load_scenario
+
+    sc = load_scenario("symmetric")
+    n = 2
+    opts = replace(sc.options, substeps=n, max_iterations=40, settle=False, time_limit=math.inf)
+    planner = ImageSpaceRRT(sc.system(), opts)
+    res = planner.plan(sc.q_init, sc.desired_features, seed=0)
+    tr, t, S = res.trajectory, res.tree, res.feature_scale
+    last = int(np.flatnonzero((t["tree_q"] == tr.q[-1]).all(axis=1))[0])
+    path = [last]
+    while t["tree_parent"][path[-1]] >= 0:
+        path.append(int(t["tree_parent"][path[-1]]))
+    path = path[::-1]
+    assert len(path) > 3
+    system = planner.system
+    for e, (p, i) in enumerate(zip(path[:-1], path[1:], strict=True)):
+        st = system.evaluate(t["tree_q"][p])
+        sdot = t["tree_feature_velocities"][i] / S
+        step = integrate_step(
+            system,
+            planner.constraints,
+            t["tree_q"][p],
+            st.law.J_r,
+            st.B_r,
+            sdot,
+            opts.dt,
+            n,
+            t["tree_features"][p] / S,
+        )
+        assert step.ok
+        for k, row in enumerate(step.rows):
+            j = 1 + n * e + k
+            np.testing.assert_array_equal(tr.q[j], row.q)
+            np.testing.assert_array_equal(tr.v[j], row.v)
+            np.testing.assert_array_equal(tr.v_end[j], row.v_end)
+            assert tr.mu[j] == row.state.mu

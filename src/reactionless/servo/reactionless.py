@@ -120,7 +120,10 @@ class ReactionlessLaw:
             # factor finite and well conditioned, so J_r is finite
             A_pinv, r, d = fast
             mu = abs(math.prod(r[m:].tolist())) / math.prod(d[m:].tolist())
-            return ReactionlessMap(A_pinv[:, :m], mu, m, Ibm.shape[0])
+            # C order, as everywhere else: products with it then take the same BLAS path (and
+            # give the same bits) as with the tree's stored copy
+            J_r = np.ascontiguousarray(A_pinv[:, :m])
+            return ReactionlessMap(J_r, mu, m, Ibm.shape[0])
         J1_pinv, _, Vr, r1 = svd_pinv(J1, self.pinv)
         Js = Ibm - (Ibm @ Vr.T) @ Vr  # I~_bm (I - J1^+ J1), with J1^+ J1 = Vr^T Vr
         Js_pinv, sig, _, r2 = svd_pinv(Js, self.pinv)
