@@ -32,6 +32,7 @@ BASE_MASS = 500.0
 BASE_INERTIA = (1283.6, 1283.6, 1283.6)
 BASE_SIZE = 0.5  # cube edge [m]
 LINK_LENGTH = 1.0  # [m], every link
+LINK_RADIUS = 0.04  # [m], visual cylinder and collision capsule of every link
 LINK_MASS = (3.0, 0.63, 0.756, 6.85, 7.606, 0.653, 0.0)
 LINK_INERTIA = (
     (0.1, 0.0, 0.0),
@@ -108,6 +109,17 @@ def _visual(length: float, radius: float, color: str) -> str:
     )
 
 
+def _collision(length: float, radius: float) -> str:
+    """Collision cylinder of a link, joint origin to the next joint (reactionless.robot.collision
+    takes every collision cylinder as the capsule with the same axis segment and radius)."""
+    return (
+        "    <collision>\n"
+        f'      <origin xyz="0 0 {_fmt(length / 2)}" rpy="0 0 0"/>\n'
+        f'      <geometry><cylinder radius="{_fmt(radius)}" length="{_fmt(length)}"/></geometry>\n'
+        "    </collision>\n"
+    )
+
+
 def dh_reading(inertia: tuple[float, float, float]) -> tuple[float, float, float]:
     """Table I's ``(Ixx, Iyy, Izz)`` read in a frame with x along the link (DH style), expressed
     in our link frame (z along the link, y the pitch axis): ``(Iyy, Izz, Ixx)``."""
@@ -135,7 +147,11 @@ def make_urdf(variant: str) -> str:
         f'      <geometry><box size="{_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)}"/>'
         "</geometry>\n"
         '      <material name="gold"/>\n'
-        "    </visual>\n",
+        "    </visual>\n"
+        "    <collision>\n"
+        f'      <geometry><box size="{_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)} {_fmt(BASE_SIZE)}"/>'
+        "</geometry>\n"
+        "    </collision>\n",
         "  </link>\n",
     ]
     # Arm 1 on the +y face, arm 2 on the -y face. Mount frame: z = outward face normal,
@@ -175,7 +191,8 @@ def make_urdf(variant: str) -> str:
             out.append(f'  <link name="{name}">\n')
             if mass > 0:
                 out.append(_inertial(mass, com, inertia))
-            out.append(_visual(LINK_LENGTH, 0.04, "grey"))
+            out.append(_visual(LINK_LENGTH, LINK_RADIUS, "grey"))
+            out.append(_collision(LINK_LENGTH, LINK_RADIUS))
             out.append("  </link>\n")
             parent = name
         cam = f"arm{arm}_camera"
@@ -192,6 +209,9 @@ def make_urdf(variant: str) -> str:
             '      <geometry><box size="0.1 0.1 0.1"/></geometry>\n'
             '      <material name="black"/>\n'
             "    </visual>\n"
+            "    <collision>\n"
+            '      <geometry><box size="0.1 0.1 0.1"/></geometry>\n'
+            "    </collision>\n"
             "  </link>\n"
         )
     out.append("</robot>\n")

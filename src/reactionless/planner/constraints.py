@@ -3,7 +3,9 @@ joint limits, field of view (every corner in front of its camera and inside the 
 singularity index bound ``mu >= mu_min`` with a regular law, finite numbers, and the joint rate
 limits ``|theta_dot_j| <= limit_j`` (the URDF's ``<limit velocity>``, Pinocchio's
 ``model.velocityLimit``, or the planner option ``joint_velocity_limit``) on the rates at both
-ends of every (sub)step."""
+ends of every (sub)step, and the clearance: every checked pair of collision geometries (robot
+links, base and target plates, :mod:`reactionless.robot.collision`) at least ``min_clearance``
+apart (option ``collision_check``, on for robots whose URDF has collision geometry)."""
 
 from __future__ import annotations
 
@@ -13,12 +15,13 @@ import numpy as np
 
 from reactionless.errors import OptionsError
 from reactionless.planner.options import PlannerOptions
+from reactionless.robot.collision import CollisionModel, has_collision_geometry
 from reactionless.servo import EyeInHandSystem, SystemState
 
-__all__ = ["Constraints", "CAUSES", "joint_rate_limits"]
+__all__ = ["Constraints", "CAUSES", "collision_model", "joint_rate_limits"]
 
 #: Names of the violated constraints, in the order they are checked.
-CAUSES = ("joint_rate", "joint_limit", "field_of_view", "numerical", "singularity")
+CAUSES = ("joint_rate", "joint_limit", "field_of_view", "numerical", "singularity", "collision")
 
 
 class Constraints:
@@ -41,6 +44,8 @@ class Constraints:
             )
             for m in system.mounts
         ]
+        #: the collision geometry checked (``None``: the check is off or the robot has none)
+        self.collision = collision_model(system, options)
 
     def joints_ok(self, theta: np.ndarray) -> bool:
         """Joint angles [rad] within the limits shrunk by ``joint_margin``."""
@@ -71,6 +76,10 @@ class Constraints:
             return "numerical"
         if law.mu < self.options.mu_min or not law.regular:
             return "singularity"
+        if self.collision is not None and not self.collision.clear(
+            st.robot.q, self.options.min_clearance
+        ):
+            return "collision"
         return None
 
     def describe(self, st: SystemState, cause: str) -> str:
@@ -110,7 +119,22 @@ class Constraints:
                 f"{label} (the law is singular: rank of J1 {law.primary_rank} of "
                 f"{self.system.m}, of the reactionless task {law.secondary_rank} of 3; {mu})"
             )
+        elif cause == "collision" and self.collision is not None:
+            c = self.collision.closest(st.robot.q)
+            return (
+                f"{label} ({c.first} and {c.second} {c.distance:.4g} m apart, below "
+                f"min_clearance = {self.options.min_clearance:g} m)"
+            )
         return label
+
+
+def collision_model(system: EyeInHandSystem, options: PlannerOptions) -> CollisionModel | None:
+    """The collision geometry of ``system`` (its robot's URDF ``<collision>`` elements and one
+    thin box per target plate), or ``None`` when ``options.collision_check`` is off or the
+    robot has no collision geometry."""
+    if not options.collision_check or not has_collision_geometry(system.robot.urdf):
+        return None
+    return CollisionModel(system.robot, [m.target.corners for m in system.mounts])
 
 
 def joint_rate_limits(urdf_limits: np.ndarray, lim: float | list[float] | None) -> np.ndarray:

@@ -66,6 +66,12 @@ class PlannerOptions:
             The rates at both ends of every step must satisfy ``|theta_dot_j| <= limit_j``.
         mu_min: lower bound of the singularity index (eq. 9) [(kg m^2)^3]; 0 disables it.
         joint_margin: joint angles must stay this far inside the model's limits [rad].
+        collision_check: check collisions (robot-robot and robot-plate pairs of
+            :mod:`reactionless.robot.collision`) at every node and every RK4 stage, for robots
+            whose URDF has ``<collision>`` elements (the built-in robot has); false turns the
+            check off.
+        min_clearance: smallest distance [m] allowed between two checked geometries (the
+            margin of the collision check), >= 0.
         image_margin: corners must stay this far inside the image border [px].
         max_iterations: iteration budget (the loop count of Algorithm 1).
         time_limit: wall-time budget [s]; ``math.inf`` for none.
@@ -110,6 +116,8 @@ class PlannerOptions:
     joint_velocity_limit: float | list[float] | None = None
     mu_min: float = 1e5
     joint_margin: float = 0.0
+    collision_check: bool = True
+    min_clearance: float = 0.02
     image_margin: float = 0.0
     max_iterations: int = 20_000
     time_limit: float = 120.0
@@ -172,6 +180,14 @@ class PlannerOptions:
             _num(self.joint_margin) and math.isfinite(self.joint_margin) and self.joint_margin >= 0,
             "joint_margin",
             "expected >= 0 [rad]",
+        )
+        need(isinstance(self.collision_check, bool), "collision_check", "expected true/false")
+        need(
+            _num(self.min_clearance)
+            and math.isfinite(self.min_clearance)
+            and self.min_clearance >= 0,
+            "min_clearance",
+            "expected a finite number >= 0 [m]",
         )
         need(
             _num(self.image_margin) and math.isfinite(self.image_margin) and self.image_margin >= 0,

@@ -44,6 +44,7 @@ REJECTION_CAUSES = (
     "numerical",
     "joint_rate",
     "no_parent",
+    "collision",
 )
 
 

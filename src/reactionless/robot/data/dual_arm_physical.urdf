@@ -15,6 +15,9 @@
       <geometry><box size="0.5 0.5 0.5"/></geometry>
       <material name="gold"/>
     </visual>
+    <collision>
+      <geometry><box size="0.5 0.5 0.5"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint1" type="revolute">
     <parent link="base"/>
@@ -34,6 +37,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint2" type="revolute">
     <parent link="arm1_link1"/>
@@ -53,6 +60,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint3" type="revolute">
     <parent link="arm1_link2"/>
@@ -72,6 +83,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint4" type="revolute">
     <parent link="arm1_link3"/>
@@ -91,6 +106,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint5" type="revolute">
     <parent link="arm1_link4"/>
@@ -110,6 +129,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint6" type="revolute">
     <parent link="arm1_link5"/>
@@ -129,6 +152,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint7" type="revolute">
     <parent link="arm1_link6"/>
@@ -148,6 +175,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_camera_joint" type="fixed">
     <parent link="arm1_link7"/>
@@ -159,6 +190,9 @@
       <geometry><box size="0.1 0.1 0.1"/></geometry>
       <material name="black"/>
     </visual>
+    <collision>
+      <geometry><box size="0.1 0.1 0.1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint1" type="revolute">
     <parent link="base"/>
@@ -178,6 +212,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint2" type="revolute">
     <parent link="arm2_link1"/>
@@ -197,6 +235,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint3" type="revolute">
     <parent link="arm2_link2"/>
@@ -216,6 +258,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint4" type="revolute">
     <parent link="arm2_link3"/>
@@ -235,6 +281,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint5" type="revolute">
     <parent link="arm2_link4"/>
@@ -254,6 +304,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint6" type="revolute">
     <parent link="arm2_link5"/>
@@ -273,6 +327,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint7" type="revolute">
     <parent link="arm2_link6"/>
@@ -292,6 +350,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_camera_joint" type="fixed">
     <parent link="arm2_link7"/>
@@ -303,5 +365,8 @@
       <geometry><box size="0.1 0.1 0.1"/></geometry>
       <material name="black"/>
     </visual>
+    <collision>
+      <geometry><box size="0.1 0.1 0.1"/></geometry>
+    </collision>
   </link>
 </robot>

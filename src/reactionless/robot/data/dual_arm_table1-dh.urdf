@@ -15,6 +15,9 @@
       <geometry><box size="0.5 0.5 0.5"/></geometry>
       <material name="gold"/>
     </visual>
+    <collision>
+      <geometry><box size="0.5 0.5 0.5"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint1" type="revolute">
     <parent link="base"/>
@@ -34,6 +37,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint2" type="revolute">
     <parent link="arm1_link1"/>
@@ -53,6 +60,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint3" type="revolute">
     <parent link="arm1_link2"/>
@@ -72,6 +83,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint4" type="revolute">
     <parent link="arm1_link3"/>
@@ -91,6 +106,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint5" type="revolute">
     <parent link="arm1_link4"/>
@@ -110,6 +129,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint6" type="revolute">
     <parent link="arm1_link5"/>
@@ -129,6 +152,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_joint7" type="revolute">
     <parent link="arm1_link6"/>
@@ -143,6 +170,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm1_camera_joint" type="fixed">
     <parent link="arm1_link7"/>
@@ -154,6 +185,9 @@
       <geometry><box size="0.1 0.1 0.1"/></geometry>
       <material name="black"/>
     </visual>
+    <collision>
+      <geometry><box size="0.1 0.1 0.1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint1" type="revolute">
     <parent link="base"/>
@@ -173,6 +207,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint2" type="revolute">
     <parent link="arm2_link1"/>
@@ -192,6 +230,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint3" type="revolute">
     <parent link="arm2_link2"/>
@@ -211,6 +253,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint4" type="revolute">
     <parent link="arm2_link3"/>
@@ -230,6 +276,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint5" type="revolute">
     <parent link="arm2_link4"/>
@@ -249,6 +299,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint6" type="revolute">
     <parent link="arm2_link5"/>
@@ -268,6 +322,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_joint7" type="revolute">
     <parent link="arm2_link6"/>
@@ -282,6 +340,10 @@
       <geometry><cylinder radius="0.04" length="1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.5" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="1"/></geometry>
+    </collision>
   </link>
   <joint name="arm2_camera_joint" type="fixed">
     <parent link="arm2_link7"/>
@@ -293,5 +355,8 @@
       <geometry><box size="0.1 0.1 0.1"/></geometry>
       <material name="black"/>
     </visual>
+    <collision>
+      <geometry><box size="0.1 0.1 0.1"/></geometry>
+    </collision>
   </link>
 </robot>

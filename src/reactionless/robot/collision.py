@@ -1,0 +1,199 @@
+"""Collision geometry and clearances of a free-floating robot and its target plates (coal).
+
+Geometry (docs/collision.md):
+
+- **robot**: the URDF's ``<collision>`` elements, read by Pinocchio
+  (``pin.buildGeomFromUrdfString(..., pin.COLLISION)``), each attached to its link. URDF has no
+  capsule element: every collision **cylinder is taken as the capsule** with the same axis
+  segment and radius (``coal.Capsule``: the cylinder plus two hemispherical caps, so it contains
+  the cylinder; coal computes capsule distances in closed form). The built-in robot's URDF has
+  a capsule of radius 0.04 m from each joint origin to the next, a 0.1 m box at each camera and
+  the 0.5 m base box (``tools/make_dual_arm_urdf.py``). Boxes, spheres and meshes are used as
+  given.
+- **target plates**: world-fixed thin boxes (:func:`plate_box`), passed in as corner arrays, so
+  this layer knows nothing of vision.
+
+Pairs: every robot geometry against every plate, and every two robot geometries except
+
+- two geometries of the same link or of two links joined by one URDF joint (adjacent links:
+  their capsules meet at the joint by construction), and
+- two geometries on the same rigid body (same Pinocchio parent joint, links joined by fixed
+  joints: their distance never changes). This excludes a camera and the link it is mounted on.
+
+Distances [m] are coal's: the smallest distance between the two shapes, negative (penetration
+depth) when they intersect.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from reactionless.errors import ModelError, native_reason, native_stderr, one_line
+from reactionless.robot.model import FreeFloatingRobot
+
+__all__ = ["CollisionModel", "PLATE_THICKNESS", "plate_box", "has_collision_geometry"]
+
+#: Thickness [m] of the thin box standing for a target plate (centred on the plate's plane).
+PLATE_THICKNESS = 0.01
+
+
+def has_collision_geometry(urdf_text: str) -> bool:
+    """Whether the URDF text has any ``<collision>`` element."""
+    try:
+        root = ET.fromstring(urdf_text)
+    except ET.ParseError:
+        return False
+    return root.find("./link/collision") is not None
+
+
+def plate_box(corners: np.ndarray, thickness: float = PLATE_THICKNESS) -> tuple[pin.SE3, np.ndarray]:
+    """World placement and half extents [m] of the thin box standing for a planar plate.
+
+    ``corners`` (k, 3) [m], world frame. The box's x axis runs along the first edge, z along the
+    plane normal (least-squares plane), and it is the polygon's bounding rectangle in those
+    axes, ``thickness`` thick (exact for a rectangle)."""
+    X = np.asarray(corners, dtype=float)
+    c = X.mean(axis=0)
+    n = np.linalg.svd(X - c)[2][2]
+    e1 = X[1] - X[0]
+    e1 = e1 - (e1 @ n) * n
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    R = np.column_stack([e1, e2, n])
+    u = (X - c) @ R[:, :2]
+    lo, hi = u.min(axis=0), u.max(axis=0)
+    centre = c + R[:, :2] @ ((lo + hi) / 2)
+    half = np.array([(hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, thickness / 2])
+    return pin.SE3(R, centre), half
+
+
+@dataclass(frozen=True)
+class Closest:
+    """The closest pair of a configuration: ``distance`` [m] between geometries ``first`` and
+    ``second`` (names: URDF link name and index, or ``plate<k>``)."""
+
+    distance: float
+    first: str
+    second: str
+
+
+class CollisionModel:
+    """Robot collision geometry plus world-fixed plates, with the pairs of the module docstring.
+
+    Args:
+        robot: the robot; its URDF's ``<collision>`` elements are its geometry.
+        plates: corner arrays (k, 3) [m], world frame, one per target plate.
+        plate_thickness: thickness of each plate's box [m].
+        package_dirs: where meshes referenced by ``package://`` are looked up.
+    """
+
+    def __init__(
+        self,
+        robot: FreeFloatingRobot,
+        plates: Sequence[np.ndarray] = (),
+        plate_thickness: float = PLATE_THICKNESS,
+        package_dirs: Sequence[str] = (),
+    ):
+        model = robot.model
+        try:
+            with native_stderr() as native:
+                gm = pin.buildGeomFromUrdfString(
+                    model, robot.urdf, pin.COLLISION, None, list(package_dirs)
+                )
+        except (RuntimeError, ValueError) as exc:
+            reason = native_reason(native) or one_line(exc)
+            raise ModelError(f"cannot read the URDF's collision geometry: {reason}") from exc
+        geoms = pin.GeometryModel()
+        links: list[str] = []
+        for go in gm.geometryObjects:
+            shape = go.geometry
+            if isinstance(shape, coal.Cylinder):
+                go = pin.GeometryObject(
+                    go.name,
+                    go.parentJoint,
+                    go.parentFrame,
+                    go.placement,
+                    coal.Capsule(shape.radius, 2 * shape.halfLength),
+                )
+            geoms.addGeometryObject(go)
+            links.append(model.frames[go.parentFrame].name)
+        self.n_robot = len(links)
+        for k, corners in enumerate(plates):
+            placement, half = plate_box(corners, plate_thickness)
+            box = coal.Box(*(2 * half))
+            geoms.addGeometryObject(pin.GeometryObject(f"plate{k}", 0, 0, placement, box))
+        adjacent = _adjacent_links(robot.urdf)
+        joints = [go.parentJoint for go in geoms.geometryObjects]
+        for a in range(self.n_robot):
+            for b in range(a + 1, self.n_robot):
+                la, lb = links[a], links[b]
+                if la == lb or frozenset((la, lb)) in adjacent or joints[a] == joints[b]:
+                    continue
+                geoms.addCollisionPair(pin.CollisionPair(a, b))
+            for p in range(self.n_robot, geoms.ngeoms):
+                geoms.addCollisionPair(pin.CollisionPair(a, p))
+        self.robot = robot
+        self.geometry = geoms
+        self.names: tuple[str, ...] = tuple(go.name for go in geoms.geometryObjects)
+        self.pairs: tuple[tuple[int, int], ...] = tuple(
+            (cp.first, cp.second) for cp in geoms.collisionPairs
+        )
+        self._data = model.createData()
+        self._gdata = pin.GeometryData(geoms)
+        self._margin: float | None = None
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self.pairs)
+
+    def distances(self, q: np.ndarray) -> np.ndarray:
+        """Distance [m] of every pair (``self.pairs`` order) at configuration ``q``."""
+        if not self.pairs:
+            return np.zeros(0)
+        pin.computeDistances(self.robot.model, self._data, self.geometry, self._gdata, q)
+        return np.array([r.min_distance for r in self._gdata.distanceResults])
+
+    def min_distance(self, q: np.ndarray) -> float:
+        """Smallest pair distance [m] at ``q`` (``inf`` without pairs)."""
+        d = self.distances(q)
+        return float(d.min()) if d.size else float("inf")
+
+    def closest(self, q: np.ndarray) -> Closest:
+        """The closest pair at ``q`` and its distance."""
+        d = self.distances(q)
+        if not d.size:
+            return Closest(float("inf"), "", "")
+        k = int(np.argmin(d))
+        a, b = self.pairs[k]
+        return Closest(float(d[k]), self.names[a], self.names[b])
+
+    def clear(self, q: np.ndarray, margin: float) -> bool:
+        """Whether every pair is at least ``margin`` [m] apart at ``q``: coal's collision test
+        with ``margin`` as security margin, stopping at the first pair closer (cheaper than the
+        distances)."""
+        if not self.pairs:
+            return True
+        if self._margin != margin:
+            for req in self._gdata.collisionRequests:
+                req.security_margin = margin
+            self._margin = margin
+        return not pin.computeCollisions(
+            self.robot.model, self._data, self.geometry, self._gdata, q, True
+        )
+
+
+def _adjacent_links(urdf_text: str) -> set[frozenset[str]]:
+    """Pairs of link names joined by one URDF joint."""
+    root = ET.fromstring(urdf_text)
+    out = set()
+    for j in root.findall("joint"):
+        p, c = j.find("parent"), j.find("child")
+        if p is not None and c is not None:
+            out.add(frozenset((p.get("link", ""), c.get("link", ""))))
+    return out
