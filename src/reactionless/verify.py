@@ -31,6 +31,7 @@ from reactionless.planner.constraints import joint_rate_limits
 from reactionless.planner.extension import law_step
 from reactionless.planner.rrt import faded_climb
 from reactionless.servo import EyeInHandSystem, PinvPolicy, ReactionlessLaw, reactionless_velocity
+from reactionless.verify_clearance import clearance_checks
 from reactionless.vision import feature_scale
 
 __all__ = ["Check", "Verdict", "verify_plan", "THRESHOLDS"]
@@ -242,6 +243,7 @@ def _verify(
                 "stored vs recomputed mu, relative",
             )
         )
+    checks += clearance_checks(plan, robot, mounts, Q)  # reactionless.verify_clearance
     status = plan.meta["outcome"]["status"]
     checks.append(
         Check(

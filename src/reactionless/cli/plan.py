@@ -110,6 +110,7 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
     from reactionless.metrics import plan_summary
     from reactionless.planfile import read_plan, write_plan
     from reactionless.planner import ImageSpaceRRT
+    from reactionless.planner.constraints import sample_clearance
     from reactionless.scenario import desired_configuration, load_scenario
 
     check_arguments(args)
@@ -165,10 +166,19 @@ def run_plan(args: argparse.Namespace, servo: bool = False) -> int:
             qd = desired_configuration(sc.robot, sc.q_init, sc.desired_theta)
             obs = system.observe(sc.robot.camera_poses(qd))
             extra["desired_corners_px"] = np.array([o.corners_px for o in obs])
+        clearance = sample_clearance(sc.robot, sc.mounts, opts, result.trajectory.q)
         path = write_plan(
-            out, result, sc.robot, sc.mounts, opts, jsonable(sc.data), extra_arrays=extra
+            out,
+            result,
+            sc.robot,
+            sc.mounts,
+            opts,
+            jsonable(sc.data),
+            extra_meta={"min_clearance_m": clearance},
+            extra_arrays=extra,
         )
     summary = plan_summary(result, sc.robot.arm_joints, len(sc.mounts), plan_file=str(path))
+    summary["min_clearance_m"] = clearance
     figures = []
     if args.figures:  # matplotlib is imported only when figures are asked for (start-up)
         from reactionless.figures import draw_figures
@@ -210,6 +220,15 @@ def print_summary(summary: dict, result, scenario, seed: int, nfeat: int) -> Non
         "rejections                  "
         + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in st.rejections.items()),
         f"min mu on path              {st.min_mu:.4g} (kg m^2)^3",
+        f"min clearance on path       {_clearance(summary['min_clearance_m'])}",
         f"plan file                   wrote {summary['plan_file']}",
     ]
     print("\n".join(lines))
+
+
+def _clearance(value: float | None) -> str:
+    """The summary's clearance: the smallest distance between checked geometries at the
+    samples [m]."""
+    if value is None:
+        return "not checked (collision check off, or no collision geometry in the URDF)"
+    return f"{value:.4g} m (at the samples; verify checks the motion between them)"

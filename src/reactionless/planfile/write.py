@@ -17,6 +17,7 @@ from reactionless.errors import (
 )
 from reactionless.planfile.contract import FORMAT, VERSION
 from reactionless.planner import PlannerOptions, PlanResult
+from reactionless.planner.constraints import sample_clearance
 from reactionless.planner.result import Violation
 from reactionless.robot import FreeFloatingRobot
 from reactionless.servo import CameraMount
@@ -116,8 +117,14 @@ def plan_meta(
     mounts: tuple[CameraMount, ...],
     options: PlannerOptions,
     scenario: dict[str, Any] | None = None,
+    min_clearance_m: float | None | str = "compute",
 ) -> dict[str, Any]:
-    """The ``meta`` object of a plan (DESIGN section 6)."""
+    """The ``meta`` object of a plan (DESIGN section 6). ``min_clearance_m``: the smallest
+    distance [m] between checked collision geometries at the samples
+    (:func:`~reactionless.planner.constraints.sample_clearance`; ``None`` when not checked),
+    computed here unless given."""
+    if min_clearance_m == "compute":
+        min_clearance_m = sample_clearance(robot, mounts, options, result.trajectory.q)
     specs = specs_from_names(result.feature_names, [m.name for m in mounts])
     meta = {
         "format": FORMAT,
@@ -159,6 +166,7 @@ def plan_meta(
         "interpolation": "hold" if options.integrator == "euler" else "cubic_hermite",
         "settle_from": result.trajectory.settle_from,
         "arm_joints": [a.tolist() for a in robot.arm_joints],
+        "min_clearance_m": min_clearance_m,
     }
     if result.violation is not None:
         meta["violation"] = violation_meta(result.violation)
@@ -183,7 +191,9 @@ def write_plan(
         arrays.update(result.tree)
     if extra_arrays:
         arrays.update(extra_arrays)
-    meta = plan_meta(result, robot, mounts, options, scenario)
+    extra_meta = dict(extra_meta or {})
+    clearance = extra_meta.pop("min_clearance_m", "compute")
+    meta = plan_meta(result, robot, mounts, options, scenario, clearance)
     if extra_meta:
         meta.update(extra_meta)
     arrays["meta"] = np.array(json.dumps(meta, allow_nan=True))

@@ -10,15 +10,17 @@ apart (option ``collision_check``, on for robots whose URDF has collision geomet
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from reactionless.errors import OptionsError
 from reactionless.planner.options import PlannerOptions
+from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.collision import CollisionModel, has_collision_geometry
-from reactionless.servo import EyeInHandSystem, SystemState
+from reactionless.servo import CameraMount, EyeInHandSystem, SystemState
 
-__all__ = ["Constraints", "CAUSES", "collision_model", "joint_rate_limits"]
+__all__ = ["Constraints", "CAUSES", "collision_model", "joint_rate_limits", "sample_clearance"]
 
 #: Names of the violated constraints, in the order they are checked.
 CAUSES = ("joint_rate", "joint_limit", "field_of_view", "numerical", "singularity", "collision")
@@ -45,7 +47,7 @@ class Constraints:
             for m in system.mounts
         ]
         #: the collision geometry checked (``None``: the check is off or the robot has none)
-        self.collision = collision_model(system, options)
+        self.collision = collision_model(system.robot, system.mounts, options)
 
     def joints_ok(self, theta: np.ndarray) -> bool:
         """Joint angles [rad] within the limits shrunk by ``joint_margin``."""
@@ -120,21 +122,38 @@ class Constraints:
                 f"{self.system.m}, of the reactionless task {law.secondary_rank} of 3; {mu})"
             )
         elif cause == "collision" and self.collision is not None:
-            c = self.collision.closest(st.robot.q)
+            near = self.collision.closest(st.robot.q)
             return (
-                f"{label} ({c.first} and {c.second} {c.distance:.4g} m apart, below "
+                f"{label} ({near.first} and {near.second} {near.distance:.4g} m apart, below "
                 f"min_clearance = {self.options.min_clearance:g} m)"
             )
         return label
 
 
-def collision_model(system: EyeInHandSystem, options: PlannerOptions) -> CollisionModel | None:
-    """The collision geometry of ``system`` (its robot's URDF ``<collision>`` elements and one
-    thin box per target plate), or ``None`` when ``options.collision_check`` is off or the
-    robot has no collision geometry."""
-    if not options.collision_check or not has_collision_geometry(system.robot.urdf):
+def collision_model(
+    robot: FreeFloatingRobot, mounts: Sequence[CameraMount], options: PlannerOptions
+) -> CollisionModel | None:
+    """The collision geometry checked for ``robot`` with the cameras ``mounts`` (the robot's
+    URDF ``<collision>`` elements and one thin box per target plate), or ``None`` when
+    ``options.collision_check`` is off or the robot has no collision geometry."""
+    if not options.collision_check or not has_collision_geometry(robot.urdf):
         return None
-    return CollisionModel(system.robot, [m.target.corners for m in system.mounts])
+    return CollisionModel(robot, [m.target.corners for m in mounts])
+
+
+def sample_clearance(
+    robot: FreeFloatingRobot,
+    mounts: Sequence[CameraMount],
+    options: PlannerOptions,
+    Q: np.ndarray,
+) -> float | None:
+    """Smallest distance [m] between checked geometries over the configurations ``Q`` (N, nq)
+    (a plan's samples), or ``None`` when the collision check is off or the robot has no
+    collision geometry (the plan file's ``min_clearance_m``)."""
+    cm = collision_model(robot, mounts, options)
+    if cm is None or cm.n_pairs == 0:
+        return None
+    return float(min(cm.min_distance(q) for q in Q))
 
 
 def joint_rate_limits(urdf_limits: np.ndarray, lim: float | list[float] | None) -> np.ndarray:

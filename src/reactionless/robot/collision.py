@@ -52,7 +52,9 @@ def has_collision_geometry(urdf_text: str) -> bool:
     return root.find("./link/collision") is not None
 
 
-def plate_box(corners: np.ndarray, thickness: float = PLATE_THICKNESS) -> tuple[pin.SE3, np.ndarray]:
+def plate_box(
+    corners: np.ndarray, thickness: float = PLATE_THICKNESS
+) -> tuple[pin.SE3, np.ndarray]:
     """World placement and half extents [m] of the thin box standing for a planar plate.
 
     ``corners`` (k, 3) [m], world frame. The box's x axis runs along the first edge, z along the
@@ -197,3 +199,80 @@ def _adjacent_links(urdf_text: str) -> set[frozenset[str]]:
         if p is not None and c is not None:
             out.add(frozenset((p.get("link", ""), c.get("link", ""))))
     return out
+
+
+def _joint_is_prismatic(model: pin.Model, j: int) -> bool:
+    return "Prismatic" in model.joints[j].shortname()
+
+
+def _reach(model: pin.Model, j: int, k: int) -> float | None:
+    """Configuration-independent bound [m] on the distance from the origin of joint ``j`` to
+    the origin of joint ``k`` (``k`` at or below ``j``; ``None`` when ``k`` is not below ``j``):
+    the sum of the joint placement offsets on the path, plus the travel range of the prismatic
+    joints on it (triangle inequality)."""
+    total = 0.0
+    while k != j:
+        if k <= 0:
+            return None
+        total += float(np.linalg.norm(model.jointPlacements[k].translation))
+        if _joint_is_prismatic(model, k):
+            iq = model.idx_qs[k]
+            lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
+            total += float(max(abs(lo), abs(hi)))
+        k = model.parents[k]
+    return total
+
+
+def speed_coefficients(cm: CollisionModel) -> tuple[np.ndarray, float]:
+    """Bounds on how fast the pair distances can change (docs/collision.md, "Between samples").
+
+    Returns ``(W, R)``: ``W`` (n_pairs, n_joints) [m/rad] such that, while the joint rates
+    stay below ``r`` [rad/s] (per joint, absolute values), every pair distance changes at most
+    at ``W @ r`` [m/s] under zero momentum with the base attitude held; and ``R`` [m], a bound
+    on the distance of any geometry point and of the centre of mass from the base origin, so
+    that a base rotation by an angle ``phi`` moves any point by at most ``phi R``.
+
+    For a point of a geometry on link ``g`` and a joint ``j`` that moves it, ``|dp/dt| <=
+    |theta_dot_j| L_gj`` with ``L_gj`` the configuration-independent reach from joint ``j`` to
+    the geometry (joint offsets along the chain, plus the geometry's bounding sphere; 1 for a
+    prismatic joint). Two robot geometries: the base translation moves both alike, so their
+    distance changes at most at ``sum_j |theta_dot_j| (L_aj + L_bj)``. A robot geometry and a
+    plate: zero momentum keeps the centre of mass fixed, so the base moves with
+    ``|v_base| <= sum_j |theta_dot_j| K_j``, ``K_j = sum_i (m_i / M) L_ij`` over the bodies
+    ``i`` joint ``j`` moves (``L_ij``: the reach to body ``i``'s centre of mass)."""
+    robot = cm.robot
+    model = robot.model
+    n = robot.n_joints
+    # theta index and Pinocchio joint of each joint below the root
+    jid = [k for k in range(2, model.njoints)]
+    col = {k: model.idx_vs[k] - 6 for k in jid}
+
+    def levers(joint: int, offset: float) -> np.ndarray:
+        """L_j (n,) for a point ``offset`` [m] from the origin of Pinocchio joint ``joint``."""
+        out = np.zeros(n)
+        for k in jid:
+            r = _reach(model, k, joint)
+            if r is not None:
+                out[col[k]] = 1.0 if _joint_is_prismatic(model, k) else r + offset
+        return out
+
+    geo = []
+    R = 0.0
+    for go in cm.geometry.geometryObjects[: cm.n_robot]:
+        shape = go.geometry
+        shape.computeLocalAABB()
+        centre = go.placement.translation + go.placement.rotation @ np.asarray(shape.aabb_center)
+        off = float(np.linalg.norm(centre) + shape.aabb_radius)
+        geo.append(levers(go.parentJoint, off))
+        R = max(R, (_reach(model, 1, go.parentJoint) or 0.0) + off)
+    M = float(sum(model.inertias[k].mass for k in range(1, model.njoints)))
+    K = np.zeros(n)
+    for i in range(1, model.njoints):
+        Y = model.inertias[i]
+        lever = float(np.linalg.norm(Y.lever))
+        K += (Y.mass / M) * levers(i, lever) if i >= 2 else 0.0
+        R = max(R, (_reach(model, 1, i) or 0.0) + lever)
+    W = np.zeros((cm.n_pairs, n))
+    for p, (a, b) in enumerate(cm.pairs):
+        W[p] = geo[a] + (geo[b] if b < cm.n_robot else K)
+    return W, R
