@@ -924,6 +924,21 @@ CASES: list[Case] = [
         scenario_edit(("re:^\\[planner\\].*$", "[planner]\njoint_velocity_limit = -1.0")),
     ),
     Case(
+        "option-min-clearance-negative",
+        O,
+        "`min_clearance = -0.01` under `[planner]` (a negative collision margin)",
+        E + "bad.toml: planner.min_clearance: expected a finite number >= 0 [m], got a number "
+        "(-0.01)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nmin_clearance = -0.01")),
+    ),
+    Case(
+        "option-collision-check",
+        O,
+        '`collision_check = "yes"` under `[planner]` (not true/false)',
+        E + "bad.toml: planner.collision_check: expected true/false, got a string 'yes'",
+        scenario_edit(("re:^\\[planner\\].*$", '[planner]\ncollision_check = "yes"')),
+    ),
+    Case(
         "option-rate-limit-length",
         O,
         "`joint_velocity_limit = [1.0, 2.0]` under `[planner]` (not one per joint)",

@@ -11,12 +11,11 @@ checked pair's distance is computed there (coal, :mod:`reactionless.robot.collis
 No contact hides between two sub-samples: while the joint rates stay below ``r`` (their
 largest absolute values on the sub-interval: the Hermite's rate is a quadratic in time, its
 maximum is exact), a pair's distance changes at most at ``V = W r`` [m/s]
-(:func:`reactionless.robot.collision.speed_coefficients`), and a base rotation by at most
-``phi`` (the executed attitude drift, both ends) moves any point by at most ``phi R``. So with
-the distances ``d_a``, ``d_b`` at the ends of a sub-interval,
+(:func:`reactionless.robot.collision.speed_coefficients`: the joint motion, the base
+translation and rotation that zero momentum allows). So with the distances ``d_a``, ``d_b`` at
+the ends of a sub-interval,
 
-    d(t) >= max(d_a - V (t - t_a), d_b - V (t_b - t)) - 2 phi R
-         >= (d_a + d_b - V delta) / 2 - 2 phi R
+    d(t) >= max(d_a - V (t - t_a), d_b - V (t_b - t)) >= (d_a + d_b - V delta) / 2
 
 for every ``t`` in it. The check's value is the smallest of these certified lower bounds over
 every pair and sub-interval; it must be > 0 (no contact anywhere on the motion). ``K`` starts
@@ -93,18 +92,18 @@ def motion_clearance(
     ``joint_velocities`` (N, n) the rate at the start of each interval (row ``i`` for
     ``(t_{i-1}, t_i]``); ``joint_velocities_end`` (N, n) the rate at its end for cubic-Hermite
     plans (``None``: held rates); ``dt`` [s] the sample interval."""
-    W, R = speed_coefficients(cm)
+    W = speed_coefficients(cm)
     K = FIRST_SUBSAMPLES
     while True:
         out = _at(
-            robot, cm, W, R, q0, joint_positions, joint_velocities, dt, joint_velocities_end, K
+            robot, cm, W, q0, joint_positions, joint_velocities, dt, joint_velocities_end, K
         )
         if out.certified > 0 or out.sampled <= 0 or K >= MAX_SUBSAMPLES:
             return out
         K *= 2
 
 
-def _at(robot, cm, W, R, q0, P, V0, dt, V1, K) -> MotionClearance:
+def _at(robot, cm, W, q0, P, V0, dt, V1, K) -> MotionClearance:
     N = P.shape[0]
     hermite = V1 is not None
     h = dt / K
@@ -124,7 +123,6 @@ def _at(robot, cm, W, R, q0, P, V0, dt, V1, K) -> MotionClearance:
     else:
         held = np.repeat(V0[1:], K, axis=0)
         ex = simulate_execution(robot, q0, np.vstack([V0[:1], held]), h, 1)
-    phi = float(ex.attitude_drift.max())
     D = np.array([cm.distances(q) for q in ex.q])  # (N K - K + 1, n_pairs)
     best_c, best_s, vmax = np.inf, np.inf, 0.0
     for i in range(1, N):
@@ -135,7 +133,7 @@ def _at(robot, cm, W, R, q0, P, V0, dt, V1, K) -> MotionClearance:
             else:
                 r = np.abs(V0[i])
             speed = W @ r
-            c = float(np.min((D[s] + D[s + 1] - speed * h) / 2)) - 2 * phi * R
+            c = float(np.min((D[s] + D[s + 1] - speed * h) / 2))
             vmax = max(vmax, float(speed.max()))
             best_c = min(best_c, c)
     flat = int(np.argmin(D.min(axis=1))) if D.size else 0

@@ -223,28 +223,32 @@ def _reach(model: pin.Model, j: int, k: int) -> float | None:
     return total
 
 
-def speed_coefficients(cm: CollisionModel) -> tuple[np.ndarray, float]:
+def speed_coefficients(cm: CollisionModel) -> np.ndarray:
     """Bounds on how fast the pair distances can change (docs/collision.md, "Between samples").
 
-    Returns ``(W, R)``: ``W`` (n_pairs, n_joints) [m/rad] such that, while the joint rates
-    stay below ``r`` [rad/s] (per joint, absolute values), every pair distance changes at most
-    at ``W @ r`` [m/s] under zero momentum with the base attitude held; and ``R`` [m], a bound
-    on the distance of any geometry point and of the centre of mass from the base origin, so
-    that a base rotation by an angle ``phi`` moves any point by at most ``phi R``.
+    Returns ``W`` (n_pairs, n_joints) [m/rad]: while the joint rates stay below ``r`` [rad/s]
+    (per joint, absolute values), every pair distance changes at most at ``W @ r`` [m/s] under
+    zero momentum (linear and angular), whatever the configuration.
 
-    For a point of a geometry on link ``g`` and a joint ``j`` that moves it, ``|dp/dt| <=
-    |theta_dot_j| L_gj`` with ``L_gj`` the configuration-independent reach from joint ``j`` to
-    the geometry (joint offsets along the chain, plus the geometry's bounding sphere; 1 for a
-    prismatic joint). Two robot geometries: the base translation moves both alike, so their
-    distance changes at most at ``sum_j |theta_dot_j| (L_aj + L_bj)``. A robot geometry and a
-    plate: zero momentum keeps the centre of mass fixed, so the base moves with
-    ``|v_base| <= sum_j |theta_dot_j| K_j``, ``K_j = sum_i (m_i / M) L_ij`` over the bodies
-    ``i`` joint ``j`` moves (``L_ij``: the reach to body ``i``'s centre of mass)."""
+    - A point of a geometry on link ``g`` moves relative to the base at most at ``sum_j
+      |theta_dot_j| L_gj``, ``L_gj`` the configuration-independent reach from joint ``j`` to
+      the geometry (joint offsets along the chain plus the geometry's bounding sphere; 1 for a
+      prismatic joint; 0 when ``j`` does not move ``g``).
+    - Two robot geometries: their distance depends on the joint angles only (the base moves both
+      alike): ``W_j = L_aj + L_bj``.
+    - A robot geometry and a plate: zero linear momentum keeps the centre of mass fixed, so
+      ``p = c + R_b (r(theta) - c_rel(theta))``, and ``|d/dt c_rel| <= sum_j |theta_dot_j|
+      K_j``, ``K_j = sum_i (m_i / M) L_ij`` over the bodies ``i`` joint ``j`` moves (``L_ij``:
+      the reach to body ``i``'s centre of mass). Zero angular momentum bounds the base rate:
+      ``I_locked w_b = -h_rel`` with ``I_locked >= lambda_min(I_base)`` and ``|h_rel| <= sum_j
+      |theta_dot_j| sum_i (lambda_max(I_i) + 2 R m_i L_ij)``, so ``|w_b| <= sum_j
+      |theta_dot_j| Omega_j``; it moves the point by at most ``|w_b| 2 R``, ``R`` the reach of
+      every geometry and centre of mass from the base origin. ``W_j = L_gj + K_j + 2 R
+      Omega_j``."""
     robot = cm.robot
     model = robot.model
     n = robot.n_joints
-    # theta index and Pinocchio joint of each joint below the root
-    jid = [k for k in range(2, model.njoints)]
+    jid = list(range(2, model.njoints))  # the joints below the free-flyer root
     col = {k: model.idx_vs[k] - 6 for k in jid}
 
     def levers(joint: int, offset: float) -> np.ndarray:
@@ -256,6 +260,14 @@ def speed_coefficients(cm: CollisionModel) -> tuple[np.ndarray, float]:
                 out[col[k]] = 1.0 if _joint_is_prismatic(model, k) else r + offset
         return out
 
+    def turns(joint: int) -> np.ndarray:
+        """1 for each revolute joint that rotates the body of ``joint``."""
+        out = np.zeros(n)
+        for k in jid:
+            if _reach(model, k, joint) is not None and not _joint_is_prismatic(model, k):
+                out[col[k]] = 1.0
+        return out
+
     geo = []
     R = 0.0
     for go in cm.geometry.geometryObjects[: cm.n_robot]:
@@ -265,14 +277,19 @@ def speed_coefficients(cm: CollisionModel) -> tuple[np.ndarray, float]:
         off = float(np.linalg.norm(centre) + shape.aabb_radius)
         geo.append(levers(go.parentJoint, off))
         R = max(R, (_reach(model, 1, go.parentJoint) or 0.0) + off)
+    for i in range(1, model.njoints):
+        R = max(R, (_reach(model, 1, i) or 0.0) + float(np.linalg.norm(model.inertias[i].lever)))
     M = float(sum(model.inertias[k].mass for k in range(1, model.njoints)))
     K = np.zeros(n)
-    for i in range(1, model.njoints):
+    H = np.zeros(n)
+    for i in jid:
         Y = model.inertias[i]
-        lever = float(np.linalg.norm(Y.lever))
-        K += (Y.mass / M) * levers(i, lever) if i >= 2 else 0.0
-        R = max(R, (_reach(model, 1, i) or 0.0) + lever)
+        L = levers(i, float(np.linalg.norm(Y.lever)))
+        K += (Y.mass / M) * L
+        H += float(np.linalg.eigvalsh(Y.inertia).max()) * turns(i) + 2 * R * Y.mass * L
+    base_min = float(np.linalg.eigvalsh(model.inertias[1].inertia).min())
+    omega = H / base_min if base_min > 0 else np.full(n, np.inf)
     W = np.zeros((cm.n_pairs, n))
     for p, (a, b) in enumerate(cm.pairs):
-        W[p] = geo[a] + (geo[b] if b < cm.n_robot else K)
-    return W, R
+        W[p] = geo[a] + (geo[b] if b < cm.n_robot else K + 2 * R * omega)
+    return W
