@@ -209,7 +209,9 @@ def test_robots_without_collision_geometry_are_not_checked(sym):
 
 
 # -- the continuous motion (verify) --------------------------------------------------------------
-def _swing_plan(robot, plate_z: float, plate_y: float = 0.0, dt: float = 1.0) -> tuple[PlanFile, list]:
+def _swing_plan(
+    robot, plate_z: float, plate_y: float = 0.0, dt: float = 1.0
+) -> tuple[PlanFile, list]:
     """A hand-made two-sample plan: arm 1's first joint swings from -0.3 to +0.3 rad (camera 1
     sweeps about 2.8 m through z = 0, rates equal to the secant: a linear Hermite), and one
     horizontal 0.5 m plate at height ``plate_z`` and ``plate_y`` beside where camera 1 passes at
@@ -267,6 +269,15 @@ def test_verify_catches_a_collision_between_samples(robot):
     assert motion.value < 0 and "stored min_clearance_m: not stored" in samples.detail
 
 
+def test_verify_clearance_at_the_samples_holds_the_margin(robot):
+    """The samples' clearance (0.42 m, the two first links) against the plan's margin."""
+    plan, mounts, Q = _swing_plan(robot, plate_z=3.0)
+    for margin, ok in ((0.41, True), (0.43, False)):
+        plan.meta["planner"]["min_clearance"] = margin
+        samples, _ = clearance_checks(plan, robot, mounts, Q)
+        assert samples.passed is ok and samples.threshold == margin
+
+
 def test_verify_passes_a_clear_motion(robot):
     plan, mounts, Q = _swing_plan(robot, plate_z=3.0)
     samples, motion = clearance_checks(plan, robot, mounts, Q)
@@ -313,12 +324,16 @@ def test_certified_clearance_is_below_the_true_minimum(robot):
         assert true_min < mc.sampled  # the sub-samples miss the minimum: the bound is needed
 
 
-def test_speed_coefficients_bound_the_distance_rate(robot, cm):
+def test_speed_coefficients_bound_the_distance_rate(robot):
     """Finite differences of every pair distance along random joint motions stay below the
-    bound W |theta_dot| (the base following from zero momentum)."""
+    bound W |theta_dot| (the base following from zero momentum): robot pairs, and robot-plate
+    pairs, the base box's among them (it moves only because the arms do)."""
     from reactionless.execute import simulate_execution
 
+    plate = np.array([[0.3, -1, -1], [0.3, 1, -1], [0.3, 1, 1], [0.3, -1, 1]])
+    cm = CollisionModel(robot, [plate])
     W = speed_coefficients(cm)
+    base_plate = _pair_index(cm, "base_0", "plate0")
     rng = np.random.default_rng(3)
     home = np.tile(DUAL_ARM_HOME_ARM, 2)
     for _ in range(3):
@@ -329,4 +344,4 @@ def test_speed_coefficients_bound_the_distance_rate(robot, cm):
         D = np.array([cm.distances(q) for q in ex.q])
         rates = np.abs(np.diff(D, axis=0)) / h
         assert np.all(rates <= W @ np.abs(rate) + 1e-6)
-        assert rates.max() > 0.05  # pairs did move
+        assert rates.max() > 0.05 and rates[:, base_plate].max() > 1e-3  # pairs did move
