@@ -932,6 +932,14 @@ CASES: list[Case] = [
         scenario_edit(("re:^\\[planner\\].*$", "[planner]\nmin_clearance = -0.01")),
     ),
     Case(
+        "start-collision",
+        O,
+        "`min_clearance = 0.5` under `[planner]` (the start's two first links are 0.42 m apart)",
+        E + "bad.toml: initial: collision constraint violated (arm1_link1_0 and arm2_link1_0 "
+        "0.42 m apart, below min_clearance = 0.5 m) at the start",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nmin_clearance = 0.5")),
+    ),
+    Case(
         "option-collision-check",
         O,
         '`collision_check = "yes"` under `[planner]` (not true/false)',
