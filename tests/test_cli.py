@@ -16,6 +16,7 @@ PLAN_KEYS = {
     "nodes",
     "path_nodes",
     "law_evaluations",
+    "min_clearance_m",
     "wall_time_s",
     "total_base_reaction_rad",
     "final_joint_velocity_norm",
@@ -65,6 +66,7 @@ def test_plan_json_verify_and_figures(tmp_path):
     assert set(summary) == PLAN_KEYS
     assert summary["status"] == "success"
     assert summary["total_base_reaction_rad"] <= 1e-10
+    assert summary["min_clearance_m"] == pytest.approx(0.42)  # the two first links, built-in robot
     assert all(e < 1 for e in summary["final_feature_error_px"])
     assert all(v <= 1e-3 for v in summary["final_joint_velocity_norm"])
     figs = sorted(p.name for p in (tmp_path / "figs").iterdir())
