@@ -8,8 +8,9 @@ Geometry (docs/collision.md):
   segment and radius (``coal.Capsule``: the cylinder plus two hemispherical caps, so it contains
   the cylinder; coal computes capsule distances in closed form). The built-in robot's URDF has
   a capsule of radius 0.04 m from each joint origin to the next, a 0.1 m box at each camera and
-  the 0.5 m base box (``tools/make_dual_arm_urdf.py``). Boxes, spheres and meshes are used as
-  given.
+  the 0.5 m base box (``tools/make_dual_arm_urdf.py``). Boxes and spheres are used as
+  given; meshes are replaced by their convex hull (``coal.Convex``: contains
+  the mesh; GJK on hulls is far cheaper than mesh-mesh distances).
 - **target plates**: world-fixed thin boxes (:func:`plate_box`), passed in as corner arrays, so
   this layer knows nothing of vision.
 
@@ -18,7 +19,10 @@ Pairs: every robot geometry against every plate, and every two robot geometries 
 - two geometries of the same link or of two links joined by one URDF joint (adjacent links:
   their capsules meet at the joint by construction), and
 - two geometries on the same rigid body (same Pinocchio parent joint, links joined by fixed
-  joints: their distance never changes). This excludes a camera and the link it is mounted on.
+  joints: their distance never changes). This excludes a camera and the link it is mounted on;
+- two geometries closer than :data:`HOME_CLEARANCE` (0.05 m) at the robot's home
+  configuration (:meth:`FreeFloatingRobot.home`): parts in contact by design, as MoveIt's
+  "default" collisions (e.g. a UR5's wrist links). None on the built-in robot (0.42 m).
 
 Distances [m] are coal's: the smallest distance between the two shapes, negative (penetration
 depth) when they intersect.
@@ -41,6 +45,8 @@ __all__ = ["CollisionModel", "PLATE_THICKNESS", "plate_box", "has_collision_geom
 
 #: Thickness [m] of the thin box standing for a target plate (centred on the plate's plane).
 PLATE_THICKNESS = 0.01
+#: Robot pairs closer than this [m] at the robot's home configuration are not checked.
+HOME_CLEARANCE = 0.05
 
 
 def has_collision_geometry(urdf_text: str) -> bool:
@@ -123,9 +129,15 @@ class CollisionModel:
                     go.placement,
                     coal.Capsule(shape.radius, 2 * shape.halfLength),
                 )
+            elif isinstance(shape, coal.BVHModelBase):  # a mesh: its convex hull
+                shape.buildConvexRepresentation(False)
+                go = pin.GeometryObject(
+                    go.name, go.parentJoint, go.parentFrame, go.placement, shape.convex
+                )
             geoms.addGeometryObject(go)
             links.append(model.frames[go.parentFrame].name)
         self.n_robot = len(links)
+        home_pairs = self._close_at_home(robot, geoms, links)
         for k, corners in enumerate(plates):
             placement, half = plate_box(corners, plate_thickness)
             box = coal.Box(*(2 * half))
@@ -136,6 +148,8 @@ class CollisionModel:
             for b in range(a + 1, self.n_robot):
                 la, lb = links[a], links[b]
                 if la == lb or frozenset((la, lb)) in adjacent or joints[a] == joints[b]:
+                    continue
+                if (a, b) in home_pairs:
                     continue
                 geoms.addCollisionPair(pin.CollisionPair(a, b))
             for p in range(self.n_robot, geoms.ngeoms):
@@ -149,6 +163,29 @@ class CollisionModel:
         self._data = model.createData()
         self._gdata = pin.GeometryData(geoms)
         self._margin: float | None = None
+
+    @staticmethod
+    def _close_at_home(
+        robot: FreeFloatingRobot, geoms: pin.GeometryModel, links: list[str]
+    ) -> set[tuple[int, int]]:
+        """Robot pairs closer than :data:`HOME_CLEARANCE` at the robot's home configuration:
+        parts in contact or near contact by design (MoveIt's "default" collisions, e.g. the
+        wrist links of a UR5), never checked."""
+        probe = pin.GeometryModel()
+        for go in geoms.geometryObjects:
+            probe.addGeometryObject(go)
+        n = len(links)
+        cand = [(a, b) for a in range(n) for b in range(a + 1, n)]
+        for a, b in cand:
+            probe.addCollisionPair(pin.CollisionPair(a, b))
+        data = robot.model.createData()
+        gdata = pin.GeometryData(probe)
+        pin.computeDistances(robot.model, data, probe, gdata, robot.home())
+        return {
+            ab
+            for ab, r in zip(cand, gdata.distanceResults, strict=True)
+            if r.min_distance < HOME_CLEARANCE
+        }
 
     @property
     def n_pairs(self) -> int:
