@@ -4,6 +4,7 @@ the constraint on a constructed case and a clear one, and the continuous-motion 
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -345,3 +346,46 @@ def test_speed_coefficients_bound_the_distance_rate(robot):
         rates = np.abs(np.diff(D, axis=0)) / h
         assert np.all(rates <= W @ np.abs(rate) + 1e-6)
         assert rates.max() > 0.05 and rates[:, base_plate].max() > 1e-3  # pairs did move
+
+
+# -- the shipped collision scenario --------------------------------------------------------------
+@pytest.fixture(scope="module")
+def plate_scenario():
+    return load_scenario("collision-plate")
+
+
+def test_collision_scenario_direct_servo_hits_the_plate(plate_scenario):
+    """The direct servo stops on the collision constraint at t = 0.10 s; without the check it
+    runs into camera 2's plate (contact) and 'converges' through it."""
+    from reactionless.planner import DirectServo
+
+    sc = plate_scenario
+    system = sc.system()
+    res = DirectServo(system, sc.options, time_limit=30).run(sc.q_init, sc.desired_features)
+    assert res.outcome.status == "failure"
+    assert res.outcome.reason == "collision constraint violated at t = 0.10 s"
+    assert res.violation is not None and res.violation.constraint == "collision"
+    blind = replace(sc.options, collision_check=False)
+    res = DirectServo(system, blind, time_limit=30).run(sc.q_init, sc.desired_features)
+    cm = collision_model(sc.robot, sc.mounts, sc.options)
+    d = [cm.closest(q) for q in res.trajectory.q]
+    worst = min(d, key=lambda c: c.distance)
+    assert res.outcome.status == "success" and worst.distance < 0
+    assert {worst.first, worst.second} == {"arm1_camera_0", "plate1"}
+
+
+def test_collision_scenario_planner_goes_around(plate_scenario):
+    """The planner (seed 0) reaches the goal with every sample at least min_clearance from
+    everything, after rejecting thousands of colliding extensions (about 7,300 iterations:
+    the longest test of this file)."""
+    from reactionless.planner import ImageSpaceRRT
+    from reactionless.planner.constraints import sample_clearance
+
+    sc = plate_scenario
+    res = ImageSpaceRRT(sc.system(), replace(sc.options, time_limit=math.inf)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res.outcome.status == "success"
+    assert res.stats.rejections["collision"] > 1000
+    clearance = sample_clearance(sc.robot, sc.mounts, sc.options, res.trajectory.q)
+    assert clearance is not None and clearance >= sc.options.min_clearance
