@@ -163,8 +163,9 @@ def test_presets():
 def test_scenario_presets(roll):
     for name in builtin_scenarios():  # the shipped Table II scenarios stay the paper's
         sc = load_scenario(name)
-        if "builtin" in sc.data["robot"]:  # (panda-pair, ur5-single: docs/robots.md)
-            assert sc.options.preset == "paper"
+        if "builtin" in sc.data["robot"] and name != "collision-plate":  # (panda-pair,
+            assert sc.options.preset == "paper"  # ur5-single: docs/robots.md; collision-plate:
+            # planned with the default preset, docs/scenarios.md)
     assert roll.options.preset == "default"
     data = dict(roll.data)
     data["planner"] = {}  # no preset named: the default preset
