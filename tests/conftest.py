@@ -127,3 +127,22 @@ def plan(self, *args, progress=None, **kw):
 ImageSpaceRRT.plan = plan
 sys.exit(main(sys.argv[1:]))
 """
+
+
+# -- optional MuJoCo (extra [sim]): skipped with the reason, never in CI ------------------------
+IN_CI = os.environ.get("CI") == "true"
+
+
+def require_mujoco():
+    """The ``mujoco`` module for a test module that needs it (call at module level, before
+    importing ``reactionless.execution``): offscreen EGL rendering by default; without MuJoCo
+    the module is skipped with the reason, except in CI (``CI=true``), where it fails."""
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: no display needed
+    try:
+        import mujoco
+    except ImportError:  # pragma: no cover - depends on the installation
+        reason = "mujoco is not installed (pip install '.[sim]')"
+        if IN_CI:
+            pytest.fail(f"{reason}: CI must run the MuJoCo tests", pytrace=False)
+        pytest.skip(reason, allow_module_level=True)
+    return mujoco

@@ -3,27 +3,18 @@
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import random_configuration, run_cli
+from conftest import IN_CI, random_configuration, require_mujoco, run_cli
 from reactionless.errors import ModelError
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.model import builtin_urdf
 
-IN_CI = os.environ.get("CI") == "true"
-os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen, no display
-try:
-    import mujoco  # noqa: F401
+mujoco = require_mujoco()
 
-    HAVE_MUJOCO = True
-except ImportError:  # pragma: no cover
-    HAVE_MUJOCO = False
-if not HAVE_MUJOCO and not IN_CI:
-    pytest.skip("mujoco is not installed (pip install '.[sim]')", allow_module_level=True)
 
 from reactionless.execution import (  # noqa: E402
     ExecutionOptions,

@@ -6,21 +6,12 @@ Runs in CI (``CI=true``) without skipping: ``.ci/run`` installs Mesa's EGL. Else
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
-IN_CI = os.environ.get("CI") == "true"
-os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen, no display
-try:
-    import mujoco
+from conftest import IN_CI, require_mujoco
 
-    HAVE_MUJOCO = True
-except ImportError:  # pragma: no cover
-    HAVE_MUJOCO = False
-if not HAVE_MUJOCO and not IN_CI:
-    pytest.skip("mujoco is not installed (pip install '.[sim]')", allow_module_level=True)
+mujoco = require_mujoco()
 
 from reactionless.execution import build_mujoco  # noqa: E402
 from reactionless.execution.cameras import CameraRig, measure_features, opencv_view  # noqa: E402
@@ -51,6 +42,11 @@ def setup():
         pytest.skip(f"MuJoCo cannot render here: {rig.why}")
     yield sc, robot, mj, mounts, rig
     rig.close()
+
+
+def _same_centroid(a, b, tol: float) -> None:
+    """Two moment sets' centroids agree to ``tol`` [px] in both image axes."""
+    assert abs(a.xg - b.xg) < tol and abs(a.yg - b.yg) < tol, (a.centroid, b.centroid)
 
 
 def _exact_polygon(robot, mount, q, k):
@@ -84,7 +80,7 @@ def test_rendered_moments_match_the_exact_projected_polygon(setup):
             # 4x multisampled edges: centroid within 0.05 px (measured <= 0.03 px; a half-pixel
             # or principal-point mistake gives >= 0.5 px), area within 1 % of a pixel per unit
             # of perimeter
-            assert abs(got.xg - exact.xg) < 0.05 and abs(got.yg - exact.yg) < 0.05
+            _same_centroid(got, exact, 0.05)
             assert abs(got.m00 - exact.m00) < 0.01 * perimeter
             # the plate is unlit: fully covered pixels are saturated, the rest black
             assert img.max() == 255 and np.count_nonzero((img > 0) & (img < 255)) < perimeter * 2
@@ -112,7 +108,7 @@ def test_opencv_fallback_agrees_with_the_mujoco_image(setup):
     for k, img in enumerate(rig.images(data)):
         cv = opencv_view(mounts[k], rig.camera_pose(data, k))
         a, b = image_moments(img), image_moments(cv)
-        assert abs(a.xg - b.xg) < 0.03 and abs(a.yg - b.yg) < 0.03
+        _same_centroid(a, b, 0.03)
         assert abs(a.m00 - b.m00) < 5.0
 
 
@@ -127,7 +123,6 @@ def test_corner_feature_is_measured_from_the_image(setup):
         # cv2.cornerSubPix on the binary region's corner: measured 0.15-0.35 px from the exact
         # corner (the corner feature is the least accurate one); the nearest corner to a hint a
         # few pixels off is taken, not another one
-        s = measure_features(img, FeatureSpec(0), uv[0] + 3.0)
-        assert np.linalg.norm(s[3:5] - uv[0]) < 0.5
-        s2 = measure_features(img, FeatureSpec(2), uv[2] + 3.0)
-        assert np.linalg.norm(s2[3:5] - uv[2]) < 0.5
+        for corner in (0, 2):
+            s = measure_features(img, FeatureSpec(corner), uv[corner] + 3.0)
+            assert np.linalg.norm(s[3:5] - uv[corner]) < 0.5, corner

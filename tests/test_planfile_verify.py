@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from reactionless.errors import PlanFileError
-from reactionless.planfile import ARRAY_KEYS, META_KEYS, read_plan, write_plan
+from reactionless.planfile import ARRAY_KEYS, META_KEYS, PlanFile, read_plan, write_plan
 from reactionless.planner import ImageSpaceRRT
 from reactionless.scenario import load_scenario
 from reactionless.verify import verify_plan
@@ -228,3 +228,30 @@ def test_truncated_real_plan_is_refused(planned, tmp_path):
     p.write_bytes(data[: len(data) // 2])
     with pytest.raises(PlanFileError):
         read_plan(p)
+
+
+# -- PlanFile.system(): the one place a plan file becomes a system ------------------------------
+def test_plan_system_is_the_scenarios_system_with_its_law(planned, tmp_path):
+    sc, res, path = planned
+    system = read_plan(path).system()
+    assert list(system.feature_names) == list(res.feature_names)
+    assert [m.name for m in system.mounts] == [m.name for m in sc.mounts]
+    q = res.trajectory.q[len(res.trajectory) // 2]
+    np.testing.assert_array_equal(system.evaluate(q).features, sc.system().evaluate(q).features)
+
+    def damped(meta):
+        meta["scenario"]["law"] = {"damping": 0.5}
+
+    assert _tamper_meta(path, tmp_path, damped).system().law.pinv.damping == 0.5
+
+
+def test_plan_system_refuses_feature_names_that_do_not_match_the_cameras(planned):
+    _, _, path = planned
+    good = read_plan(path)  # read_plan refuses such a file; a PlanFile made in memory can hold one
+    meta = json.loads(json.dumps(good.meta))
+    meta["feature_names"] = list(reversed(meta["feature_names"]))
+    plan = PlanFile(good.path, good.arrays, meta)
+    with pytest.raises(PlanFileError, match="do not match its cameras"):
+        plan.system()
+    with pytest.raises(PlanFileError, match="do not match its cameras"):
+        verify_plan(plan)

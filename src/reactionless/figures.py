@@ -31,7 +31,6 @@ from reactionless.figures_3d import (  # noqa: E402
     set_equal,
 )
 from reactionless.planfile import PlanFile  # noqa: E402
-from reactionless.servo import EyeInHandSystem  # noqa: E402
 from reactionless.vision import feature_scale  # noqa: E402
 
 __all__ = ["draw_figures", "robot_polylines", "draw_robot", "draw_model", "plan_title"]
@@ -281,16 +280,14 @@ def draw_figures(plan: PlanFile, out_dir: str | Path) -> list[Path]:
     """Draw every figure of a plan into ``out_dir`` (created); returns the written paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    robot = plan.robot()
-    mounts = plan.mounts()
+    system = plan.system()
+    robot, mounts, specs = system.robot, system.mounts, list(system.specs)
     a = plan.arrays
     t = a["time"]
     Q = plan.configurations()
     names = plan.meta["feature_names"]
-    specs = plan.feature_specs()
     s_d = a["desired_features"]
     S = feature_scale(s_d, specs)
-    system = EyeInHandSystem(robot, mounts, specs)
     slices = system.camera_slices()
     written = [_fig3(plan, robot, mounts, system, Q, out)]
     obs = [system.observe(robot.camera_poses(qi)) for qi in Q]

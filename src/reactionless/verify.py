@@ -30,7 +30,7 @@ from reactionless.planfile import PlanFile
 from reactionless.planner.constraints import joint_rate_limits
 from reactionless.planner.extension import law_step
 from reactionless.planner.rrt import faded_climb
-from reactionless.servo import EyeInHandSystem, PinvPolicy, ReactionlessLaw, reactionless_velocity
+from reactionless.servo import EyeInHandSystem, reactionless_velocity
 from reactionless.vision import feature_scale
 
 __all__ = ["Check", "Verdict", "verify_plan", "THRESHOLDS"]
@@ -110,13 +110,8 @@ def _verify(
     each interval, the base following momentum conservation continuously) and check its
     attitude drift and final feature error (:mod:`reactionless.execute`)."""
     th = dict(THRESHOLDS) | (thresholds or {})
-    robot = plan.robot()
-    mounts = plan.mounts()
-    names = plan.meta["feature_names"]
-    specs = plan.feature_specs()
-    system = EyeInHandSystem(robot, mounts, specs, _law(plan))
-    if list(system.feature_names) != list(names):
-        raise PlanFileError(f"{plan.path}: feature names in the file do not match its cameras")
+    system = plan.system()
+    robot, mounts, specs = system.robot, system.mounts, list(system.specs)
     Q = plan.configurations()
     V = plan.velocities_local()
     a = plan.arrays
@@ -288,16 +283,6 @@ def _verify(
                 )
             )
     return Verdict(plan.path, status, tuple(checks))
-
-
-def _law(plan: PlanFile) -> ReactionlessLaw:
-    """The reactionless law of the plan's scenario (its pseudo-inverse policy, ``law`` table),
-    else the default law."""
-    table = plan.meta["scenario"].get("law") or {}
-    try:
-        return ReactionlessLaw(PinvPolicy(**table))
-    except (TypeError, ReactionlessError) as exc:
-        raise PlanFileError(f"{plan.path}: meta.scenario.law: {exc}") from exc
 
 
 def _mu(system: EyeInHandSystem, q: np.ndarray, reference: np.ndarray) -> float:

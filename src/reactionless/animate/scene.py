@@ -224,11 +224,10 @@ def _images(system: EyeInHandSystem, robot, Q: np.ndarray) -> list[dict[str, Any
 def scene_data(motion: Motion, mesh_dirs=()) -> dict[str, Any]:
     """Everything the page draws, as JSON-ready lists (see the module docstring)."""
     plan = motion.plan
-    robot = plan.robot()
-    mounts = plan.mounts()
+    system = plan.system()
+    robot, mounts = system.robot, system.mounts
     a = plan.arrays
     Q = plan.configurations()
-    system = EyeInHandSystem(robot, mounts, plan.feature_specs())
     slices = system.camera_slices()
     model = robot.model
     links = [f.name for f in model.frames if f.type == pin.BODY]

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from reactionless.errors import ConfigurationError, PlanFileError
+from reactionless.errors import ConfigurationError
 from reactionless.execute import attitude_angle
 from reactionless.execution.cameras import CameraRig, measure_features
 from reactionless.execution.mjmodel import (
@@ -173,16 +173,12 @@ class ExecutionResult:
 def plan_system(plan: PlanFile) -> EyeInHandSystem:
     """The eye-in-hand system of a plan file (robot, cameras, each camera's features). The
     orientation feature is not measured from images here: refused in one line."""
-    specs = plan.feature_specs()
-    if any(sp.orientation for sp in specs):
+    if any(sp.orientation for sp in plan.feature_specs()):
         raise ConfigurationError(
             f"{plan.path}: execute measures centroid, area and corner features from images; "
             "the orientation feature is not supported yet"
         )
-    system = EyeInHandSystem(plan.robot(), plan.mounts(), specs)
-    if list(system.feature_names) != list(plan.meta["feature_names"]):
-        raise PlanFileError(f"{plan.path}: feature names in the file do not match its cameras")
-    return system
+    return plan.system()
 
 
 def _planned(plan_time: np.ndarray, feats: np.ndarray, t: float) -> np.ndarray:

@@ -19,7 +19,7 @@ from reactionless.errors import (
 from reactionless.planfile.write import plan_arrays, plan_meta
 from reactionless.planner import PlannerOptions, PlanResult
 from reactionless.robot import FreeFloatingRobot
-from reactionless.servo import CameraMount
+from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
 from reactionless.vision import FeatureSpec, PinholeCamera, PlanarTarget, specs_from_names
 
 
@@ -82,6 +82,26 @@ class PlanFile:
             )
         except (KeyError, TypeError, ValueError, ReactionlessError) as exc:
             raise PlanFileError(f"{self.path}: meta.cameras: {one_line(exc)}") from exc
+
+    def law(self) -> ReactionlessLaw:
+        """The reactionless law of the plan's scenario (its pseudo-inverse policy, the
+        ``meta.scenario.law`` table), else the default law."""
+        table = self.meta.get("scenario", {}).get("law") or {}
+        try:
+            return ReactionlessLaw(PinvPolicy(**table))
+        except (TypeError, ReactionlessError) as exc:
+            raise PlanFileError(f"{self.path}: meta.scenario.law: {one_line(exc)}") from exc
+
+    def system(self) -> EyeInHandSystem:
+        """The eye-in-hand system the plan was made for, rebuilt from the file alone: the robot
+        from the stored URDF, the cameras and targets, each camera's features and the
+        scenario's law. Raises :class:`PlanFileError` (one line) when the stored feature names
+        do not match the cameras' features. The one place where a plan file becomes a system
+        (``verify``, ``figures``, ``execute``, ``animate``)."""
+        system = EyeInHandSystem(self.robot(), self.mounts(), self.feature_specs(), self.law())
+        if list(system.feature_names) != list(self.meta["feature_names"]):
+            raise PlanFileError(f"{self.path}: feature names in the file do not match its cameras")
+        return system
 
     def feature_specs(self) -> list[FeatureSpec]:
         """Each camera's features: from ``meta.cameras[i].features`` (and ``corner``), or, in
