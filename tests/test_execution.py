@@ -16,6 +16,7 @@ from reactionless.robot.model import builtin_urdf
 mujoco = require_mujoco()
 
 
+from reactionless.execute import simulate_execution  # noqa: E402
 from reactionless.execution import (  # noqa: E402
     ExecutionOptions,
     FreeFloatingInverseDynamics,
@@ -141,7 +142,7 @@ def test_hermite_reference_interpolates_positions_and_rates_c1():
     jv = rng.normal(size=(N, n))
     jv[0] = 0.0
     pos = np.cumsum(np.vstack([np.zeros(n), 0.1 * jv[1:]]), axis=0)
-    ref = HermiteReference.from_plan(t, pos, jv)
+    ref = HermiteReference.from_samples(t, pos, jv)
     rates = sample_rates(jv)
     assert np.array_equal(rates[0], np.zeros(n)) and np.array_equal(rates[-1], np.zeros(n))
     np.testing.assert_array_equal(rates[2], jv[3])
@@ -250,8 +251,21 @@ def test_kinematic_engine_tracks_perfectly_and_conserves_momentum(short_plan):
     assert s["renderer"] == "opencv"
     assert s["tracking_error_max_rad"] < 1e-14  # rounding only
     assert s["momentum_max"] < 1e-9
-    # the base turns only between nodes: small but not zero
-    assert 0.0 < s["attitude_drift_max_rad"] < 1e-5
+    # the flown reference is the plan's own cubic Hermite: the base turns as verify's
+    # re-simulation of the file says (the C^1 curve of the held-rate plans turns it ~1e-7 rad)
+    assert plan.interpolation == "cubic_hermite"
+    a = plan.arrays
+    ex = simulate_execution(
+        plan.robot(),
+        plan.configurations()[0],
+        a["joint_velocities"],
+        float(plan.meta["dt"]),
+        8,
+        a["joint_positions"],
+        plan.joint_velocities_end(),
+    )
+    assert s["attitude_drift_max_rad"] < 1e-9
+    assert abs(s["attitude_drift_max_rad"] - ex.max_attitude_drift) < 1e-11
 
 
 def test_closed_loop_corrects_a_joint_offset(short_plan):

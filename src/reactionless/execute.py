@@ -36,7 +36,7 @@ import pinocchio as pin
 
 from reactionless.robot import FreeFloatingRobot
 
-__all__ = ["Execution", "simulate_execution", "attitude_angle", "hermite_point"]
+__all__ = ["Execution", "simulate_execution", "attitude_angle", "hermite_point", "hermite_state"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,9 +146,19 @@ def hermite_point(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Joint angles [rad] and rates [rad/s] of the cubic Hermite at ``tau`` in [0, 1] of an
     interval of ``dt`` [s]: ends ``th0``, ``th1``, end rates times ``dt`` ``m0``, ``m1``."""
+    theta, rate, _ = hermite_state(th0, th1, m0, m1, dt, tau)
+    return theta, rate
+
+
+def hermite_state(
+    th0: np.ndarray, th1: np.ndarray, m0: np.ndarray, m1: np.ndarray, dt: float, tau: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`hermite_point` and the acceleration [rad/s^2]: the one cubic Hermite of the plan
+    file (module docstring), for verify's re-simulation and the executed reference alike."""
     t2, t3 = tau * tau, tau * tau * tau
     theta = (2 * t3 - 3 * t2 + 1) * th0 + (t3 - 2 * t2 + tau) * m0 + (3 * t2 - 2 * t3) * th1
     theta = theta + (t3 - t2) * m1
     rate = ((6 * t2 - 6 * tau) * (th0 - th1) + (3 * t2 - 4 * tau + 1) * m0) / dt
     rate = rate + ((3 * t2 - 2 * tau) * m1) / dt
-    return theta, rate
+    acc = ((12 * tau - 6) * (th0 - th1) + (6 * tau - 4) * m0 + (6 * tau - 2) * m1) / (dt * dt)
+    return theta, rate, acc

@@ -1,17 +1,20 @@
-"""The planned motion between samples: a C^1 cubic Hermite joint trajectory, and the free-floating
-inverse dynamics that turns it into joint torques.
+"""The planned motion between samples as a joint reference, and the free-floating inverse
+dynamics that turns it into joint torques.
 
-Joint reference. Through the plan's samples ``theta_i = joint_positions[i]`` at ``t_i``, with
-rates at the samples
+Joint reference (:class:`HermiteReference`): on each interval ``[t_{i-1}, t_i]`` the cubic
+Hermite through ``theta_{i-1} = joint_positions[i-1]`` and ``theta_i = joint_positions[i]``
+with a start rate and an end rate (``execute.hermite_state``, the plan file's one Hermite):
 
-    ``r_0 = 0`` (the start is at rest), ``r_i = joint_velocities[i + 1]`` for ``0 < i < N - 1``
-    (the law's rate computed at node ``i``: the rate the plan holds over the interval that
-    starts there, so the reference is reactionless at every node), ``r_{N-1} = 0`` (the end at
-    rest; the plan's last rate is ~1e-5 rad/s),
+* version-2 cubic-Hermite plans (:meth:`HermiteReference.from_plan`): the plan's own
+  representation, the start rate ``joint_velocities[i]`` and the end rate
+  ``joint_velocities_end[i]`` (both the reactionless law at the interval's ends): exactly the
+  motion ``verify`` re-simulates. The rate may jump at a sample (the feature rate held by the
+  next extension differs); the controller's PD absorbs the jump.
+* held-rate plans (version 1, Euler): a C^1 curve through the samples with the rates
+  ``r_0 = 0``, ``r_i = joint_velocities[i + 1]`` for ``0 < i < N - 1`` (the law's rate
+  computed at node ``i``), ``r_{N-1} = 0`` (:meth:`HermiteReference.from_samples`).
 
-each interval is the cubic Hermite polynomial through ``(theta_i, r_i)`` and ``(theta_{i+1},
-r_{i+1})``: positions and rates continuous (C^1), accelerations piecewise linear. After the last
-sample the reference holds the last position.
+After the last sample the reference holds the last position at rest.
 
 Inverse dynamics of the free-floating system. With ``M`` (nv x nv) the mass matrix and ``h`` the
 Coriolis/centrifugal forces (``pin.nonLinearEffects`` without gravity) at the measured state, the
@@ -30,14 +33,16 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from reactionless.execute import hermite_state
+from reactionless.planfile import PlanFile
 from reactionless.robot import FreeFloatingRobot
 
 __all__ = ["HermiteReference", "FreeFloatingInverseDynamics", "sample_rates"]
 
 
 def sample_rates(joint_velocities: np.ndarray) -> np.ndarray:
-    """(N, n) rates at the samples [rad/s] from a plan's ``joint_velocities`` (see the module
-    docstring): zero at both ends, else the rate held over the following interval."""
+    """(N, n) rates at the samples [rad/s] from a held-rate plan's ``joint_velocities`` (see the
+    module docstring): zero at both ends, else the rate held over the following interval."""
     jv = np.asarray(joint_velocities, dtype=float)
     r = np.zeros_like(jv)
     r[1:-1] = jv[2:]
@@ -46,54 +51,58 @@ def sample_rates(joint_velocities: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class HermiteReference:
-    """C^1 cubic Hermite joint trajectory through samples ``(time, positions, rates)``."""
+    """Piecewise cubic Hermite joint trajectory: row ``i >= 1`` of ``start_rates`` and
+    ``end_rates`` (N, n) [rad/s] are the rates at both ends of ``[time[i-1], time[i]]``."""
 
     time: np.ndarray
     positions: np.ndarray
-    rates: np.ndarray
+    start_rates: np.ndarray
+    end_rates: np.ndarray
 
     @classmethod
-    def from_plan(cls, time: np.ndarray, joint_positions: np.ndarray, joint_velocities):
-        return cls(
-            np.asarray(time, float),
-            np.asarray(joint_positions, float),
-            sample_rates(joint_velocities),
-        )
+    def from_plan(cls, plan: PlanFile) -> HermiteReference:
+        """The plan's own motion between samples (module docstring): its cubic Hermite for a
+        version-2 plan, the C^1 curve of :meth:`from_samples` for a held-rate plan."""
+        a = plan.arrays
+        if plan.interpolation == "cubic_hermite":
+            return cls(
+                np.asarray(a["time"], float),
+                np.asarray(a["joint_positions"], float),
+                np.asarray(a["joint_velocities"], float),
+                np.asarray(plan.joint_velocities_end(), float),
+            )
+        return cls.from_samples(a["time"], a["joint_positions"], a["joint_velocities"])
+
+    @classmethod
+    def from_samples(cls, time: np.ndarray, joint_positions: np.ndarray, joint_velocities):
+        """The C^1 curve through a held-rate plan's samples (rates :func:`sample_rates`)."""
+        r = sample_rates(joint_velocities)
+        start = np.vstack([r[:1], r[:-1]])
+        return cls(np.asarray(time, float), np.asarray(joint_positions, float), start, r)
 
     @property
     def duration(self) -> float:
         return float(self.time[-1] - self.time[0])
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(theta, theta_dot, theta_ddot)`` at time ``t`` [s] ([rad], [rad/s], [rad/s^2])."""
+        """``(theta, theta_dot, theta_ddot)`` at time ``t`` [s] ([rad], [rad/s], [rad/s^2]);
+        at a sample, the interval that starts there."""
         T = self.time
         if t >= T[-1]:
             z = np.zeros(self.positions.shape[1])
             return self.positions[-1].copy(), z, z.copy()
         t = max(float(t), float(T[0]))
-        i = int(np.searchsorted(T, t, side="right")) - 1
-        i = min(max(i, 0), len(T) - 2)
-        h = T[i + 1] - T[i]
-        s = (t - T[i]) / h
-        p0, p1 = self.positions[i], self.positions[i + 1]
-        m0, m1 = self.rates[i] * h, self.rates[i + 1] * h
-        s2, s3 = s * s, s * s * s
-        pos = (
-            (2 * s3 - 3 * s2 + 1) * p0
-            + (s3 - 2 * s2 + s) * m0
-            + (-2 * s3 + 3 * s2) * p1
-            + (s3 - s2) * m1
+        i = int(np.searchsorted(T, t, side="right"))
+        i = min(max(i, 1), len(T) - 1)
+        h = T[i] - T[i - 1]
+        return hermite_state(
+            self.positions[i - 1],
+            self.positions[i],
+            h * self.start_rates[i],
+            h * self.end_rates[i],
+            h,
+            (t - T[i - 1]) / h,
         )
-        vel = (
-            (6 * s2 - 6 * s) * p0
-            + (3 * s2 - 4 * s + 1) * m0
-            + (-6 * s2 + 6 * s) * p1
-            + (3 * s2 - 2 * s) * m1
-        ) / h
-        acc = ((12 * s - 6) * p0 + (6 * s - 4) * m0 + (-12 * s + 6) * p1 + (6 * s - 2) * m1) / (
-            h * h
-        )
-        return pos, vel, acc
 
 
 class FreeFloatingInverseDynamics:

@@ -6,7 +6,8 @@ Loop, at the control rate (default 1 kHz, step ``h``), from ``t = 0`` to the pla
 
 1. on a camera tick (default 30 Hz): render each camera and measure the features from the
    images (``cameras.py``);
-2. open loop, the joint reference is the plan's C^1 Hermite trajectory (``reference.py``).
+2. open loop, the joint reference is the plan's own joint motion between samples
+   (``reference.py``).
    Closed loop, the reactionless law flies the planned feature trajectory: at every control
    step, ``theta_dot_ref = J_r(q) (s_dot_planned(t) - gain (s_measured - s_planned(t)))``
    (eq. 6 at the current state: no base rotation there), with the error of the last image and
@@ -204,7 +205,7 @@ def execute_plan(
     mj = build_mujoco(robot, h, cams, [m.target.corners for m in system.mounts])
     data = mujoco.MjData(mj.model)
     rig = CameraRig(mj, system.mounts, options.renderer)
-    ref = HermiteReference.from_plan(a["time"], a["joint_positions"], a["joint_velocities"])
+    ref = HermiteReference.from_plan(plan)
     ID = FreeFloatingInverseDynamics(robot)
     rng = np.random.default_rng(options.seed)
     s_d = np.asarray(a["desired_features"], dtype=float)
