@@ -268,6 +268,34 @@ def test_kinematic_engine_tracks_perfectly_and_conserves_momentum(short_plan):
     assert abs(s["attitude_drift_max_rad"] - ex.max_attitude_drift) < 1e-11
 
 
+def test_flight_reports_links_hiding_a_target_corner(short_plan):
+    _, plan = short_plan
+    opts = ExecutionOptions(engine="kinematic", hold=0.0, renderer="opencv", camera_rate=5.0)
+    s = execute_plan(plan, opts).summary()
+    assert s["occluded_samples"] == 0
+    assert s["occlusion"] == {
+        n: {"occluded_samples": 0, "first_time_s": None} for n in ("cam1", "cam2")
+    }
+    # camera 1's plate moved behind the base (the 0.5 m box at the origin): hidden at once
+    robot = plan.robot()
+    c = robot.camera_poses(plan.configurations()[0])[0].translation
+    meta = json.loads(json.dumps(plan.meta))
+    u = c / np.linalg.norm(c)
+    side = np.cross(u, [0.0, 0.0, 1.0]) * 0.05
+    meta["cameras"][0]["target"] = [
+        (-c + side).tolist(),
+        (-c + [0, 0, 0.05]).tolist(),
+        (-c - side).tolist(),
+        (-c - [0, 0, 0.05]).tolist(),
+    ]
+    hidden = execute_plan(PlanFile(plan.path, plan.arrays, meta), opts).summary()
+    assert hidden["occlusion"]["cam1"]["occluded_samples"] > 0
+    assert hidden["occlusion"]["cam1"]["first_time_s"] == 0.0
+    assert hidden["occlusion"]["cam2"]["occluded_samples"] == 0
+    assert hidden["status"] == "failure"
+    assert any("hides a target corner from cam1" in r for r in hidden["reasons"])
+
+
 def test_closed_loop_corrects_a_joint_offset(short_plan):
     _, plan = short_plan
     arrays = dict(plan.arrays)

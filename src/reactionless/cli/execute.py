@@ -127,6 +127,12 @@ def run(args: argparse.Namespace) -> int:
             f"joint tracking     max {s['tracking_error_max_rad']:.3g} rad, "
             f"final {s['tracking_error_final_rad']:.3g} rad"
         )
+        occ = ", ".join(
+            f"{k} {v['occluded_samples']}"
+            + (f" (first {v['first_time_s']:.3f} s)" if v["first_time_s"] is not None else "")
+            for k, v in s["occlusion"].items()
+        )
+        print(f"hidden corners     {occ or s['occlusion_note']} images with a link in the way")
         print(
             f"status             {s['status']}"
             + (f": {'; '.join(s['reasons'])}" if s["reasons"] else "")

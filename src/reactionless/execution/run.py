@@ -5,7 +5,8 @@ Loop, at the control rate (default 1 kHz, step ``h``), from ``t = 0`` to the pla
 ``hold`` seconds:
 
 1. on a camera tick (default 30 Hz): render each camera and measure the features from the
-   images (``cameras.py``);
+   images (``cameras.py``); check every line of sight from a camera to its target's corners
+   against the link geometry (``occlusion.py``: a hidden corner fails the flight);
 2. open loop, the joint reference is the plan's own joint motion between samples
    (``reference.py``).
    Closed loop, the reactionless law flies the planned feature trajectory: at every control
@@ -34,7 +35,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from reactionless.errors import ConfigurationError
+from reactionless.errors import ConfigurationError, ModelError
 from reactionless.execute import attitude_angle
 from reactionless.execution.cameras import CameraRig, measure_features
 from reactionless.execution.mjmodel import (
@@ -44,6 +45,7 @@ from reactionless.execution.mjmodel import (
     import_mujoco,
     to_mujoco_state,
 )
+from reactionless.execution.occlusion import OcclusionCheck, OcclusionReport
 from reactionless.execution.reference import FreeFloatingInverseDynamics, HermiteReference
 from reactionless.metrics import per_camera_errors
 from reactionless.planfile import PlanFile
@@ -108,7 +110,8 @@ class ExecutionResult:
     configuration, ``joint_velocities``, ``joint_reference``, ``joint_torques`` (K, n),
     ``attitude_drift`` (K,) [rad], ``momentum`` (K,) norm of the total momentum [SI]. Per camera
     tick (C rows): ``camera_time``, ``measured_features`` and ``planned_features`` (C, m), and
-    ``final_images`` (one per camera, the last tick)."""
+    ``final_images`` (one per camera, the last tick); ``occlusion``: at each camera tick,
+    whether a link hides a target corner from its camera (``occlusion.py``)."""
 
     options: ExecutionOptions
     renderer: str
@@ -129,6 +132,8 @@ class ExecutionResult:
     final_error_px: list[float] = field(default_factory=list)
     camera_names: list[str] = field(default_factory=list)
     final_error_clean_px: list[float] = field(default_factory=list)
+    occlusion: OcclusionReport | None = None
+    occlusion_note: str = ""
 
     def summary(self) -> dict[str, Any]:
         """The numbers of the report (``--json``)."""
@@ -146,6 +151,14 @@ class ExecutionResult:
             reasons.append(f"final error {max(bad):.3g} px > {LIMITS['final_error']:g}")
         if self.options.engine == "mujoco" and not ratio <= LIMITS["torque_ratio"]:
             reasons.append(f"peak torque {ratio:.3g} x the effort limit")
+        occ = self.occlusion
+        occluded = sum(occ.occluded_samples) if occ is not None else 0
+        if occ is not None and occluded:
+            k = next(i for i, n in enumerate(occ.occluded_samples) if n)
+            reasons.append(
+                f"a link hides a target corner from {occ.camera_names[k]} "
+                f"(first at {occ.first_time_s[k]:.3f} s)"
+            )
         return {
             "engine": self.options.engine,
             "renderer": self.renderer,
@@ -166,6 +179,9 @@ class ExecutionResult:
             "tracking_error_max_rad": float(track.max()),
             "tracking_error_final_rad": float(track[-1].max()),
             "momentum_max": float(self.momentum.max()),
+            "occluded_samples": occluded,
+            "occlusion": occ.to_dict() if occ is not None else {},
+            "occlusion_note": self.occlusion_note,
             "status": "failure" if reasons else "success",
             "reasons": reasons,
         }
@@ -205,6 +221,13 @@ def execute_plan(
     mj = build_mujoco(robot, h, cams, [m.target.corners for m in system.mounts])
     data = mujoco.MjData(mj.model)
     rig = CameraRig(mj, system.mounts, options.renderer)
+    try:
+        sight: OcclusionCheck | None = OcclusionCheck(robot, system.mounts)
+    except ModelError as exc:  # e.g. a mesh that cannot be read: fly, say it was not checked
+        sight, occlusion_note = None, f"occlusion not checked: {exc}"
+    else:
+        occlusion_note = ""
+    occlusion = sight.report() if sight is not None else None
     ref = HermiteReference.from_plan(plan)
     ID = FreeFloatingInverseDynamics(robot)
     rng = np.random.default_rng(options.seed)
@@ -246,6 +269,8 @@ def execute_plan(
         th_r, thd_r, thdd_r = ref(t)
         if k % every == 0 or k == rows - 1:
             images = rig.images(data)
+            if sight is not None and occlusion is not None:
+                occlusion.record(t, sight.hidden(q))
             s = _measure(images, system, plan_feats, a["time"], t, options.noise, scale, rng)
             sp = _planned(a["time"], plan_feats, t)
             cam_t.append(t)
@@ -304,6 +329,8 @@ def execute_plan(
         [float(e) for e in final_err],
         [m.name for m in system.mounts],
         [float(e) for e in clean_err],
+        occlusion,
+        occlusion_note,
     )
 
 
