@@ -305,11 +305,31 @@ def test_closed_loop_corrects_a_joint_offset(short_plan):
     bad = PlanFile(plan.path, arrays, plan.meta)
     opts = dict(engine="kinematic", hold=3.0, renderer="opencv", camera_rate=10.0, rate=250.0)
     open_loop = execute_plan(bad, ExecutionOptions(**opts))
-    closed = execute_plan(bad, ExecutionOptions(**opts, closed_loop=True, gain=2.0))
+    closed = execute_plan(
+        bad, ExecutionOptions(**opts, closed_loop=True, gain=2.0, error_filter=0.1)
+    )
     e_open = np.abs(open_loop.measured_features[-1] - open_loop.planned_features[-1]).max()
     e_closed = np.abs(closed.measured_features[-1] - closed.planned_features[-1]).max()
     assert e_open > 1.0 and e_closed < 0.1 * e_open
     assert closed.summary()["attitude_drift_max_rad"] < 1e-5  # corrections are reactionless
+
+
+def test_closed_loop_low_passes_the_image_error(short_plan):
+    """Noisy images: without the filter each image steps the law's joint rates; with it the
+    rates change by a fraction h / error_filter of that per control step."""
+    _, plan = short_plan
+    # an image every 9 control steps, a plan sample every 25 (where the plan's rate steps)
+    opts = dict(engine="kinematic", hold=0.5, renderer="opencv", camera_rate=250 / 9, rate=250.0)
+    steps = {}
+    for tau in (0.0, 1.0):
+        r = execute_plan(
+            plan, ExecutionOptions(**opts, closed_loop=True, noise=0.5, error_filter=tau, seed=3)
+        )
+        # second differences: a step in the rate shows, the smooth motion does not
+        kinks = np.abs(np.diff(r.joint_velocities, 2, axis=0)).max(axis=1)
+        k = np.arange(9, len(kinks), 9)
+        steps[tau] = kinks[k[(k % 25 > 1) & (k % 25 < 24)] - 1].max()  # at each new image
+    assert steps[1.0] < 0.05 * steps[0.0], steps
 
 
 def test_cli_refuses_a_table1_plan_in_one_line_naming_physical(short_plan, tmp_path):

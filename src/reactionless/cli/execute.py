@@ -51,6 +51,12 @@ def register(sub) -> None:
     )
     e.add_argument("--gain", type=float, default=1.0, help="closed-loop gain [1/s] (default 1)")
     e.add_argument(
+        "--error-filter",
+        type=float,
+        default=1.0,
+        help="closed loop: time constant [s] of the low-pass on the image error (default 1; 0: none)",
+    )
+    e.add_argument(
         "--hold",
         type=float,
         default=1.0,
@@ -83,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         noise=args.noise,
         closed_loop=args.closed_loop,
         gain=args.gain,
+        error_filter=args.error_filter,
         hold=args.hold,
         renderer=args.renderer,
         seed=args.seed,

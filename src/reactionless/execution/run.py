@@ -71,6 +71,11 @@ class ExecutionOptions:
         noise: measurement noise [px] (``cameras.py``); needs ``seed``.
         closed_loop: correct the measured feature error with the reactionless law.
         gain: closed-loop gain [1/s].
+        error_filter: closed loop: time constant [s] of the first-order low-pass on the image
+            error (0: the last image's error as it is). Default 1 s, the inverse of the default
+            gain: noise and the per-image steps of the error no longer jump the joint rates
+            (measured on moderately-unsymmetric-physical, 10 features, 0.5 px noise: peak
+            torque 24x the effort limit without, 0.8x with).
         kp, kd: PD gains on the joint error [1/s^2], [1/s] (critically damped at 20 rad/s).
         hold: time [s] flown after the plan's last sample (holding its last position).
         renderer: ``"auto"``, ``"mujoco"`` or ``"opencv"``.
@@ -83,6 +88,7 @@ class ExecutionOptions:
     noise: float = 0.0
     closed_loop: bool = False
     gain: float = 1.0
+    error_filter: float = 1.0
     kp: float = 400.0
     kd: float = 40.0
     hold: float = 1.0
@@ -98,7 +104,7 @@ class ExecutionOptions:
                 raise ConfigurationError(f"--{k.replace('_', '-')} must be a positive number [Hz]")
         if self.camera_rate > self.rate:
             raise ConfigurationError("--camera-rate must not exceed --rate")
-        for k in ("noise", "gain", "kp", "kd", "hold"):
+        for k in ("noise", "gain", "error_filter", "kp", "kd", "hold"):
             v = getattr(self, k)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigurationError(f"{k} must be a finite number >= 0, got {v!r}")
@@ -251,6 +257,7 @@ def execute_plan(
     cam_t, meas, planned = [], [], []
     theta_cl = q[7:].copy()  # closed loop: the reference, integrated from the law's rates
     error = np.zeros(len(s_d))  # closed loop: measured - planned features of the last image
+    filtered = np.zeros(len(s_d))  # closed loop: the error low-passed
     images: list[np.ndarray] = []
     dof = mj.dof_joint
     kinematic = options.engine == "kinematic"
@@ -279,8 +286,16 @@ def execute_plan(
             if options.closed_loop and np.all(np.isfinite(s)):
                 error = s - sp
         if options.closed_loop:  # the law at the current state: reactionless at every step
-            s_dot = _planned_rate(a["time"], plan_feats, t) - options.gain * error
-            th_r, thd_r = theta_cl, system.evaluate(q).theta_dot(s_dot)
+            # the image error, low-passed (time constant ``error_filter``): a continuous rate
+            if options.error_filter > 0:
+                de = (error - filtered) / options.error_filter
+                filtered = filtered + h * de
+            else:
+                de, filtered = np.zeros_like(error), error
+            law = system.evaluate(q)
+            s_dot = _planned_rate(a, t) - options.gain * filtered
+            th_r, thd_r = theta_cl, law.theta_dot(s_dot)
+            thdd_r = thdd_r - options.gain * law.theta_dot(de)  # the correction's own rate
         Q[k], TD[k], REF[k] = q, v[6:], th_r
         DRIFT[k] = attitude_angle(Q[0], q)
         MOM[k] = float(np.linalg.norm(robot.centroidal_momentum(q, v)))
@@ -348,12 +363,14 @@ def _measure(images, system, plan_feats, plan_time, t, noise, scale, rng) -> np.
     return s
 
 
-def _planned_rate(plan_time: np.ndarray, feats: np.ndarray, t: float) -> np.ndarray:
-    """Rate [px/s] of the planned feature trajectory (linear between samples, 0 after the end)."""
+def _planned_rate(a: dict, t: float) -> np.ndarray:
+    """The plan's feature rate [px/s] at ``t``: ``feature_velocities[i]``, the raw rate the
+    plan holds over the interval ``(t_{i-1}, t_i]`` (0 after the end)."""
+    plan_time = a["time"]
     if t >= plan_time[-1]:
-        return np.zeros(feats.shape[1])
-    i = min(int(np.searchsorted(plan_time, t, side="right")) - 1, len(plan_time) - 2)
-    return (feats[i + 1] - feats[i]) / (plan_time[i + 1] - plan_time[i])
+        return np.zeros(a["feature_velocities"].shape[1])
+    i = min(max(int(np.searchsorted(plan_time, t, side="right")), 1), len(plan_time) - 1)
+    return np.asarray(a["feature_velocities"][i], dtype=float)
 
 
 def _path(ref: HermiteReference, closed: bool, t: float, th: np.ndarray, thd: np.ndarray):
