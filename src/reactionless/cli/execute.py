@@ -54,7 +54,7 @@ def register(sub) -> None:
         "--error-filter",
         type=float,
         default=1.0,
-        help="closed loop: time constant [s] of the low-pass on the image error (default 1; 0: none)",
+        help="closed loop: time constant [s] of the image-error low-pass (default 1; 0: none)",
     )
     e.add_argument(
         "--hold",
