@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from multiprocessing import Pool
 from pathlib import Path
 
@@ -53,9 +55,10 @@ def plan_row(name: str, nf: int, folder: str) -> str:
     from reactionless.scenario import load_scenario
 
     sc = load_scenario(f"{name}-physical", features=nf)
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    opts = replace(sc.options, time_limit=math.inf)  # the iterations decide, not the load
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     path = os.path.join(folder, f"{name}-{nf}.npz")
-    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    write_plan(path, res, sc.robot, sc.mounts, opts, sc.data)
     return path
 
 
@@ -70,14 +73,21 @@ def fly(job: tuple[str, int, str, str]) -> tuple[str, int, str, dict]:
     s = execute_plan(plan, ExecutionOptions(**FLIGHTS[flight])).summary()
     s["wall_time_s"] = time.perf_counter() - t0
     s.pop("peak_torque_nm", None)
-    if flight == "kinematic":  # the held-rates model of verify, for comparison
+    if flight == "kinematic":  # verify's re-simulation of the file, for comparison
         robot = plan.robot()
         a = plan.arrays
         ex = simulate_execution(
-            robot, plan.configurations()[0], a["joint_velocities"], float(plan.meta["dt"]), 2
+            robot,
+            plan.configurations()[0],
+            a["joint_velocities"],
+            float(plan.meta["dt"]),
+            8,
+            a["joint_positions"],
+            plan.joint_velocities_end(),
         )
-        s["held_rates_drift_rad"] = ex.max_attitude_drift
+        s["verify_drift_rad"] = ex.max_attitude_drift
         s["plan_samples"] = plan.n_samples
+        s["interpolation"] = plan.interpolation
     return name, nf, flight, s
 
 
@@ -123,16 +133,18 @@ def render(results: dict) -> str:
     lines.append("\n## Where the drift comes from\n")
     lines.append(DRIFT_TEXT)
     lines.append(
-        "| row | mujoco (torques) [rad] | kinematic, Hermite reference [rad] "
-        "| held rates (verify's model) [rad] |"
+        "| row | mujoco (torques) [rad] | kinematic, the plan's Hermite at 1 kHz [rad] "
+        "| verify's re-simulation of the file [rad] | images with a hidden corner |"
     )
-    lines.append("|---|---:|---:|---:|")
+    lines.append("|---|---:|---:|---:|---:|")
     for n, f in ROWS:
         r = results[f"{n}/{f}"]
+        k = r["kinematic"]
         lines.append(
             f"| {n}, {f} | {_e(r['open']['attitude_drift_max_rad'])} "
-            f"| {_e(r['kinematic']['attitude_drift_max_rad'])} "
-            f"| {_e(r['kinematic']['held_rates_drift_rad'])} |"
+            f"| {_e(k['attitude_drift_max_rad'])} "
+            f"| {_e(k.get('verify_drift_rad', float('nan')))} "
+            f"| {r['open'].get('occluded_samples', 'n/a')} |"
         )
     lines.append("\n## 0.5 px measurement noise, open and closed loop\n")
     lines.append(
@@ -162,24 +174,23 @@ def render(results: dict) -> str:
 
 HEADER = (ROOT / "tools" / "execution_doc.md.in").read_text()
 DRIFT_TEXT = """\
-The three columns fly the same plan three ways: MuJoCo under joint torques; the Hermite joint
-reference tracked perfectly (`--engine kinematic`); the plan's joint rates held over each
-interval (the model of `verify`, `reactionless.execute`). The torque-controlled flight drifts as
-much as its reference does, to three digits: tracking errors of a few microradians do not
-matter and the momentum stays zero (about 1e-14). **The drift is the planned joint motion's**:
-the plan's nodes come from the Euler step of the law, so the motion is reactionless at the nodes
-only; between them the Hermite curve (like the held rates) turns the base. Where a row exceeds
-1e-6 rad open loop, a plan whose nodes are states of a continuous reactionless motion (issue 11,
-item 1: 4th-order integration of the law) is the remedy, not the controller.
+The columns fly the same plan three ways: MuJoCo under joint torques; the plan's own joint
+motion (version 2: the cubic Hermite with the law's rates at both ends of each interval)
+tracked perfectly at 1 kHz (`--engine kinematic`); and `verify`'s re-simulation of the file
+(the same Hermite, 8 Magnus substeps per interval). The two kinematic columns agree: the flown
+reference is the file's motion. The torque-controlled flight adds the PD's tracking error
+(the rate steps at the samples, where the next extension holds another feature rate): a few
+1e-4 rad of joint error and the drift of the last column but one. Hidden corners: camera
+images in which a link of the robot lies on a line of sight from the camera to a corner of its
+target (`occluded_samples` of `execute --json`: the URDF's link geometry against each line of
+sight, at every image).
 """
 FOOTER = """
 With noise, `final error` is what the noisy measurement reports at the last image (the noise is
 0.5 px per feature, about 0.87 px per camera for three features); `noise-free` is the same last
 image measured without the noise (open loop the noise does not change the motion, so it is the
-noise-free flight's). Closed-loop rows marked "not flown yet" need
-`python tools/make_execution_doc.py --flights closed_noise` (the closed loop changed after the
-first run: corrections added to the Hermite reference turned the base by up to 8.6e-4 rad on the
-10-feature rows; the law now flies the planned feature trajectory at every control step).
+noise-free flight's). Closed loop, the drift target of 1e-6 rad is the open loop's; what the
+closed loop adds is the PD's tracking of a reference that the images move.
 """
 
 
