@@ -35,6 +35,8 @@ class CameraFigures:
         joint_velocity_norm_at_radius: joint-rate norm of the arm when the radius is reached
             [rad/s].
         final_joint_velocity_norm: joint-rate norm of the arm at the last sample [rad/s].
+        flight_final_error_px: ``execute`` runs: the final image error measured from the
+            flight's last image [scaled px].
     """
 
     name: str
@@ -43,6 +45,7 @@ class CameraFigures:
     executed_final_feature_error_px: float | None = None
     joint_velocity_norm_at_radius: float | None = None
     final_joint_velocity_norm: float | None = None
+    flight_final_error_px: float | None = None
 
 
 #: per-camera columns: ``<figure>_<camera name>``, one of each per camera
@@ -55,7 +58,9 @@ class RunRow:
     ``status = "error"``, the exception in ``reason`` and None figures (empty cells).
 
     The first fields name the run; ``time``, ``solved``, ``graph_states`` follow OMPL's benchmark
-    log. ``options`` are every planner option of the run (``opt_<name>`` columns); ``profile``
+    log. The ``flight_`` figures are those of ``execute`` runs (a plan flown in MuJoCo:
+    ``campaign/flight.py``). ``options`` are every planner option of the run (``opt_<name>``
+    columns); ``profile``
     (not a column) holds the sampled velocity profiles when the run was asked for them.
     """
 
@@ -88,6 +93,11 @@ class RunRow:
     joint_reversals: float | None = None
     feature_rms_acceleration: float | None = None
     feature_reversals: float | None = None
+    flight_drift_max_rad: float | None = None
+    flight_drift_final_rad: float | None = None
+    flight_peak_torque_ratio: float | None = None
+    flight_tracking_error_rad: float | None = None
+    flight_occluded_samples: int | None = None
     cameras: tuple[CameraFigures, ...] = ()
     wall_time_s: float | None = None
     run_time_s: float | None = None

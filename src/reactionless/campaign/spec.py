@@ -45,6 +45,7 @@ SPEC_KEYS = (
     "kind",
     "preset",
     "profiles",
+    "flight",
     "experiments",
 )
 EXPERIMENT_KEYS = (
@@ -58,11 +59,13 @@ EXPERIMENT_KEYS = (
     "kind",
     "preset",
     "profiles",
+    "flight",
     "tags",
 )
 SCENARIO_KEYS = ("name", "features")
-#: what a run does: plan with the image-space RRT, or servo directly (the baseline)
-KINDS = ("rrt", "direct")
+#: what a run does: plan with the image-space RRT, servo directly (the baseline), or fly a plan
+#: in MuJoCo under model errors (``campaign/flight.py``)
+KINDS = ("rrt", "direct", "execute")
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,7 @@ class Run:
     kind: str = "rrt"
     profile: bool = False
     tags: tuple[str, ...] = ()
+    flight: tuple[tuple[str, Any], ...] = ()
 
     def worker_kwargs(self, verify: bool) -> dict[str, Any]:
         """The keyword arguments of :func:`reactionless.campaign.run_one` for this run."""
@@ -107,6 +111,7 @@ class Run:
             "kind": self.kind,
             "experiment": self.experiment,
             "profile": self.profile,
+            "flight": dict(self.flight) or None,
         }
 
 
@@ -139,6 +144,7 @@ def run_key(
     options: dict[str, Any],
     kind: str = "rrt",
     experiment: str = "",
+    flight: tuple[tuple[str, Any], ...] = (),
 ) -> str:
     """The stable key of a run: a digest of the scenario name (as the spec writes it), the
     feature count, the seed, every planner option, and the kind and experiment when they are not
@@ -153,6 +159,8 @@ def run_key(
         ident["kind"] = kind
     if experiment:
         ident["experiment"] = experiment
+    if flight:
+        ident["flight"] = dict(flight)
     text = json.dumps(ident, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -236,6 +244,9 @@ def parse_spec(
                 raise fail(f"{key}.options", f"expected a table, got {_tname(own)}")
             if isinstance(top, dict):
                 merged["options"] = top | own
+            top_f, own_f = data.get("flight"), e.get("flight")
+            if isinstance(top_f, dict) and isinstance(own_f, dict):
+                merged["flight"] = top_f | own_f  # an experiment's flight keys over the top's
             entries.append((en, merged, f"{key}."))
     runs: list[Run] = []
     cameras: list[str] = []
@@ -275,6 +286,13 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
     kind = data.get("kind", "rrt")
     if kind not in KINDS:
         raise pfail("kind", f"expected one of {', '.join(KINDS)}, got {kind!r}")
+    flight: tuple[tuple[str, Any], ...] = ()
+    if kind == "execute":
+        from reactionless.campaign.flight import flight_table
+
+        flight = flight_table(data.get("flight", {}), pfail)
+    elif "flight" in data:
+        raise pfail("flight", "only an experiment of kind 'execute' flies")
     profiles = data.get("profiles", False)
     if not isinstance(profiles, bool):
         raise pfail("profiles", f"expected true or false, got {_tname(profiles)}")
@@ -366,7 +384,7 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
             opts = normal(sc.options.to_dict() | preset | over, key)
             group = tuple(zip(grid_keys, combo, strict=True))
             for j, seed in enumerate(seeds):
-                k = run_key(label, sc.n_features, seed, opts, kind, exp)
+                k = run_key(label, sc.n_features, seed, opts, kind, exp, flight)
                 yield (
                     Run(
                         k,
@@ -380,6 +398,7 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
                         kind=kind,
                         profile=profiles and j == 0,
                         tags=tuple(tags),
+                        flight=flight,
                     ),
                     cams,
                 )

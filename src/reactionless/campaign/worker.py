@@ -80,13 +80,15 @@ def run_one(
     kind: str = "rrt",
     experiment: str = "",
     profile: bool = False,
+    flight: dict[str, Any] | None = None,
 ) -> RunRow:
     """Do one run and return its row.
 
     ``scenario`` is a built-in name or a scenario file path (loaded here, in the worker);
     ``options`` are planner options (missing ones from the scenario); ``label`` is the
     ``scenario`` column (default: ``scenario``); ``kind`` ``"rrt"`` plans
-    (:class:`ImageSpaceRRT`), ``"direct"`` servoes directly (:class:`DirectServo`). With
+    (:class:`ImageSpaceRRT`), ``"direct"`` servoes directly (:class:`DirectServo`),
+    ``"execute"`` flies a plan under the model errors of ``flight`` (``campaign/flight.py``). With
     ``verify`` the result is checked by :func:`reactionless.verify.verify_plan` as the plan file
     it would be written as (in memory); ``solved`` means the run succeeded and (with ``verify``)
     passed every check. ``profile`` keeps the sampled profiles (:attr:`RunRow.profile`).
@@ -110,14 +112,19 @@ def run_one(
         sc = _scenario(scenario, int(features))
         opts = PlannerOptions.from_dict(sc.options.to_dict() | dict(options))
         full = opts.to_dict()
-        key = run_key(label, sc.n_features, seed, full, kind, experiment)
+        flight_pairs = tuple(sorted((flight or {}).items()))
+        key = run_key(label, sc.n_features, seed, full, kind, experiment, flight_pairs)
         system = sc.system()
+        if kind == "execute":
+            from reactionless.campaign.flight import fly_row
+
+            return fly_row(sc, opts, seed, dict(flight or {}), key, ident, t0)
         if kind == "direct":
             result = DirectServo(system, opts).run(sc.q_init, sc.desired_features)
         elif kind == "rrt":
             result = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=seed)
         else:
-            raise ValueError(f"kind {kind!r}: expected 'rrt' or 'direct'")
+            raise ValueError(f"kind {kind!r}: expected 'rrt', 'direct' or 'execute'")
         verdict = _verify(result, sc, opts) if verify else None
         return _row(result, sc, opts, verdict, key, ident, profile, t0)
     except Exception as exc:  # a result, not a crash: the row says what went wrong

@@ -46,11 +46,12 @@ from reactionless.execution.mjmodel import (
     to_mujoco_state,
 )
 from reactionless.execution.occlusion import OcclusionCheck, OcclusionReport
+from reactionless.execution.perturb import ModelErrors
 from reactionless.execution.reference import FreeFloatingInverseDynamics, HermiteReference
 from reactionless.metrics import per_camera_errors
 from reactionless.planfile import PlanFile
-from reactionless.servo import EyeInHandSystem
-from reactionless.vision import feature_scale
+from reactionless.servo import CameraMount, EyeInHandSystem
+from reactionless.vision import PinholeCamera, feature_scale
 
 __all__ = ["ExecutionOptions", "ExecutionResult", "execute_plan", "plan_system", "LIMITS"]
 
@@ -204,6 +205,9 @@ def plan_system(plan: PlanFile) -> EyeInHandSystem:
     return plan.system()
 
 
+_INTRINSICS = ("fx", "fy", "cx", "cy", "width", "height")
+
+
 def _planned(plan_time: np.ndarray, feats: np.ndarray, t: float) -> np.ndarray:
     return np.array([np.interp(t, plan_time, feats[:, j]) for j in range(feats.shape[1])])
 
@@ -212,8 +216,13 @@ def execute_plan(
     plan: PlanFile,
     options: ExecutionOptions = ExecutionOptions(),  # noqa: B008 (immutable)
     progress: Callable[[float], None] | None = None,
+    errors: ModelErrors | None = None,
 ) -> ExecutionResult:
     """Fly ``plan`` (module docstring). ``progress(fraction)`` is called now and then.
+
+    ``errors``: the simulated robot and cameras differ from the plan's model by a draw of
+    these errors, and the flight starts with that draw's base rate (``perturb.py``; ``mujoco``
+    engine only); the controller, the feed-forward and the law keep the plan's model.
 
     Raises :class:`ModelError` (one line, naming the ``physical`` variant) for a robot whose
     inertias are not physical, for either engine (the kinematic engine needs ``H_b`` too)."""
@@ -224,9 +233,17 @@ def execute_plan(
     a = plan.arrays
     cams = plan.meta["cameras"]
     h = 1.0 / options.rate
-    mj = build_mujoco(robot, h, cams, [m.target.corners for m in system.mounts])
+    truth = errors.draw(robot, cams) if errors is not None else None
+    if truth is not None and options.engine != "mujoco":
+        raise ConfigurationError("model errors need the mujoco engine (true dynamics)")
+    true_robot, true_cams = (truth.robot, truth.cameras) if truth else (robot, cams)
+    mj = build_mujoco(true_robot, h, true_cams, [m.target.corners for m in system.mounts])
     data = mujoco.MjData(mj.model)
-    rig = CameraRig(mj, system.mounts, options.renderer)
+    true_mounts = [
+        CameraMount(m.name, m.frame, PinholeCamera(*(c[k] for k in _INTRINSICS)), m.target)
+        for m, c in zip(system.mounts, true_cams, strict=True)
+    ]
+    rig = CameraRig(mj, true_mounts, options.renderer)
     try:
         sight: OcclusionCheck | None = OcclusionCheck(robot, system.mounts)
     except ModelError as exc:  # e.g. a mesh that cannot be read: fly, say it was not checked
@@ -244,6 +261,8 @@ def execute_plan(
     n = robot.n_joints
     q = plan.configurations()[0].copy()
     v = np.zeros(robot.nv)
+    if truth is not None:
+        v[:6] = truth.base_twist
     steps = int(np.ceil((ref.duration + options.hold) * options.rate - 1e-9))
     every = max(1, int(round(options.rate / options.camera_rate)))
     rows = steps + 1
