@@ -146,3 +146,22 @@ def require_mujoco():
             pytest.fail(f"{reason}: CI must run the MuJoCo tests", pytrace=False)
         pytest.skip(reason, allow_module_level=True)
     return mujoco
+
+
+@pytest.fixture(scope="session")
+def short_plan(tmp_path_factory):
+    """The first 0.8 s of a plan of ``symmetric-physical`` (file and in memory): what the
+    execution tests fly."""
+    from reactionless.planfile import PlanFile, read_plan, write_plan
+    from reactionless.planner import ImageSpaceRRT
+    from reactionless.scenario import load_scenario
+
+    sc = load_scenario("symmetric-physical")
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    path = tmp_path_factory.mktemp("exec") / "plan.npz"
+    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    plan = read_plan(path)
+    n = 9
+    per_sample = {k for k, v in plan.arrays.items() if v.ndim >= 1 and len(v) == plan.n_samples}
+    arrays = {k: (v[:n] if k in per_sample else v) for k, v in plan.arrays.items()}
+    return path, PlanFile(str(path), arrays, plan.meta)

@@ -168,6 +168,27 @@ BAD_SPECS = [
     ('scenarios = ["symmetric"]\nseeds = [0]\nretries = -1', "retries", "integer"),
     ('scenarios = ["symmetric"]\nseeds = [0]\nverify = "yes"', "verify", "true or false"),
     ('scenarios = ["symmetric"\nseeds = [0]', "not valid TOML", ""),
+    (
+        'scenarios = ["symmetric"]\nseeds = [0]\n[flight]\nnoise = 0.5',
+        "flight",
+        "only an experiment of kind 'execute'",
+    ),
+    (
+        'scenarios = ["symmetric"]\nseeds = [0]\nkind = "execute"\n[flight]\nwind = 1',
+        "flight",
+        "wind",
+    ),
+    (
+        'scenarios = ["symmetric"]\nseeds = [0]\nkind = "execute"\n[flight]\nmass = 2.0',
+        "flight",
+        "[0, 1)",
+    ),
+    (
+        'scenarios = ["symmetric"]\nseeds = [0]\nkind = "execute"\n[flight]\n'
+        'engine = "kinematic"\nmass = 0.1',
+        "flight.engine",
+        "mujoco",
+    ),
 ]
 
 
@@ -180,6 +201,22 @@ def test_spec_errors_are_one_line_and_name_the_key(tmp_path, text, key, words):
     assert isinstance(err.value, ReactionlessError)
     assert "\n" not in msg and msg.startswith(f"{path}: ")
     assert key in msg and words in msg
+
+
+def test_execute_experiments_merge_their_flight_over_the_top_level_one(tmp_path):
+    text = (
+        'scenarios = ["symmetric-physical"]\nseeds = {start = 0, count = 2}\nkind = "execute"\n'
+        "[flight]\nnoise = 0.5\nmass = 0.1\n"
+        '[[experiments]]\nname = "open"\n'
+        '[[experiments]]\nname = "closed"\nflight = { closed_loop = true }\n'
+    )
+    spec = load_spec(write_spec(tmp_path, text, "mc.toml"))
+    assert [r.experiment for r in spec.runs] == ["open", "open", "closed", "closed"]
+    flights = [dict(r.flight) for r in spec.runs]
+    assert all(f["noise"] == 0.5 and f["mass"] == 0.1 and f["plan_seed"] == 0 for f in flights)
+    assert [f["closed_loop"] for f in flights] == [False, False, True, True]
+    assert len({r.key for r in spec.runs}) == 4  # the flight is part of the run's key
+    assert spec.runs[0].worker_kwargs(False)["flight"] == flights[0]
 
 
 def test_missing_spec_and_unwritable_out(tmp_path, capsys):

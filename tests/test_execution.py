@@ -28,9 +28,7 @@ from reactionless.execution import (  # noqa: E402
 )
 from reactionless.execution.mjmodel import from_mujoco_state, to_mujoco_state  # noqa: E402
 from reactionless.execution.reference import sample_rates  # noqa: E402
-from reactionless.planfile import PlanFile, read_plan, write_plan  # noqa: E402
-from reactionless.planner import ImageSpaceRRT  # noqa: E402
-from reactionless.scenario import load_scenario  # noqa: E402
+from reactionless.planfile import PlanFile  # noqa: E402
 from reactionless.vision import feature_scale  # noqa: E402
 
 
@@ -203,20 +201,6 @@ def test_feedforward_inverse_dynamics_tracks_a_known_trajectory(physical_robot):
 
 
 # -- a short flight ---------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def short_plan(tmp_path_factory):
-    """The first 0.8 s of a plan of ``symmetric-physical`` (file and in memory)."""
-    sc = load_scenario("symmetric-physical")
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
-    path = tmp_path_factory.mktemp("exec") / "plan.npz"
-    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
-    plan = read_plan(path)
-    n = 9
-    per_sample = {k for k, v in plan.arrays.items() if v.ndim >= 1 and len(v) == plan.n_samples}
-    arrays = {k: (v[:n] if k in per_sample else v) for k, v in plan.arrays.items()}
-    return path, PlanFile(str(path), arrays, plan.meta)
-
-
 def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
     _, plan = short_plan
     res = execute_plan(plan, ExecutionOptions(engine="mujoco", hold=0.1))
