@@ -15,6 +15,8 @@ with every other option at its default (1 kHz control, 30 Hz images). The number
     python tools/make_execution_doc.py [--workers 2]        # ~1 h on two loaded cores
     python tools/make_execution_doc.py --from-results        # rewrite the doc from the JSON
     python tools/make_execution_doc.py --flights open_noise  # re-fly some, keep the others
+    python tools/make_execution_doc.py --from-results --monte-carlo montecarlo.csv
+        # the Monte Carlo section from `reactionless campaign .../montecarlo.toml` results
 """
 
 from __future__ import annotations
@@ -169,7 +171,100 @@ def render(results: dict) -> str:
                 f"| {a['status']} |"
             )
     lines.append(FOOTER)
+    mc = results.get("monte_carlo")
+    if mc:
+        lines += monte_carlo_lines(mc)
     return "\n".join(lines) + "\n"
+
+
+MC_FIGURES = (
+    ("flight_drift_max_rad", "attitude drift max [rad]", "e"),
+    ("flight_final_error_px", "final error, worst camera [px]", "f"),
+    ("flight_peak_torque_ratio", "peak torque / limit", "f"),
+    ("flight_tracking_error_rad", "tracking max [rad]", "e"),
+)
+
+
+def monte_carlo_summary(csv_path: Path) -> dict:
+    """Distributions (median, 95th percentile, max) per experiment of a montecarlo campaign's
+    results file (``reactionless campaign src/reactionless/campaigns/montecarlo.toml``)."""
+    import numpy as np
+
+    from reactionless.campaign.store import read_rows
+
+    rows = read_rows(csv_path)
+    out: dict = {"source": csv_path.name, "experiments": []}
+    for exp in sorted({r.experiment for r in rows}, key=lambda e: (e != "open", e)):
+        mine = [r for r in rows if r.experiment == exp and r.kind == "execute"]
+        flown = [r for r in mine if r.flight_drift_max_rad is not None]
+        d: dict = {"name": exp, "runs": len(mine), "flown": len(flown)}
+        d["succeeded"] = sum(r.status == "success" for r in flown)
+        d["occluded_runs"] = sum(bool(r.flight_occluded_samples) for r in flown)
+        for key, _, _ in MC_FIGURES:
+            if key == "flight_final_error_px":
+                vals = [max(c.flight_final_error_px for c in r.cameras) for r in flown]
+            else:
+                vals = [getattr(r, key) for r in flown]
+            if vals:
+                v = np.asarray(vals, dtype=float)
+                d[key] = {
+                    "median": float(np.median(v)),
+                    "p95": float(np.percentile(v, 95)),
+                    "max": float(v.max()),
+                }
+        out["experiments"].append(d)
+    return out
+
+
+def monte_carlo_lines(mc: dict) -> list[str]:
+    lines = [MC_TEXT]
+    lines.append(
+        "| loop | flights | "
+        + " | ".join(f"{label}: median / p95 / max" for _, label, _ in MC_FIGURES)
+        + " | images with a hidden corner | targets met |"
+    )
+    lines.append("|---|---:|" + "---:|" * len(MC_FIGURES) + "---:|---:|")
+    for d in mc["experiments"]:
+        exp = d["name"]
+        cells = []
+        for key, _, fmt in MC_FIGURES:
+            st = d.get(key)
+            if st is None:
+                cells.append("n/a")
+                continue
+            f = _e if fmt == "e" else (lambda x: f"{x:.2f}")
+            cells.append(" / ".join(f(st[k]) for k in ("median", "p95", "max")))
+        lines.append(
+            f"| {exp} | {d['flown']} of {d['runs']} | "
+            + " | ".join(cells)
+            + f" | {d['occluded_runs']} runs | {d['succeeded']} of {d['flown']} |"
+        )
+    lines.append(f"\nFrom `{mc['source']}`.\n")
+    return lines
+
+
+MC_TEXT = """
+## Robustness of the flight: Monte Carlo over model errors
+
+`reactionless campaign src/reactionless/campaigns/montecarlo.toml` (the one campaign harness,
+`kind = "execute"`: docs/campaigns.md) flies one plan of `symmetric-physical` (6 features,
+planner seed 0) once per seed in MuJoCo, each seed drawing a true world that the planner did not
+model: every body's mass, rotational inertia and centre of mass within +-10 %, each camera's
+`fx`, `fy`, `cx`, `cy` within +-2 %, an initial base rate of 1e-6 rad/s in a random direction
+(a small non-zero momentum), and 0.5 px measurement noise. The plan, the feed-forward and the
+closed-loop law keep the nominal model. Then
+`python tools/make_execution_doc.py --monte-carlo montecarlo.csv --from-results` writes this
+table (distributions over the flights; final error: the worse camera, measured with the noise).
+
+What it shows: the plan is reactionless for the nominal inertias only. With +-10 % errors the
+true coupling inertia differs and the base turns (the drift column, two to four orders of
+magnitude above the nominal flight's); the initial base rate adds `1e-6 rad/s x` the flight's
+duration. Open loop, the intrinsics errors move the image (a 2 % error of `cx` is 6 px): the
+cameras end where the plan says, which is not where the true cameras see the goal image. Closed
+loop, the law drives the measured image to the planned one, so the final error comes back to
+the noise, at the price of more base drift (the corrections are reactionless for the nominal
+model only).
+"""
 
 
 HEADER = (ROOT / "tools" / "execution_doc.md.in").read_text()
@@ -206,19 +301,29 @@ def main() -> int:
         help="fly only these (the others are kept from the results file)",
     )
     ap.add_argument("--results", type=Path, default=RESULTS, help="results JSON to update")
+    ap.add_argument(
+        "--monte-carlo",
+        type=Path,
+        metavar="CSV",
+        help="results of the montecarlo campaign: summarise them into the results and the doc",
+    )
     args = ap.parse_args()
     results_path = args.results
     old = json.loads(results_path.read_text()) if results_path.exists() else {}
     if args.from_results:
         results = old
     else:
-        results = run(args.workers, args.flights, old if args.flights != list(FLIGHTS) else {})
+        kept = old if args.flights != list(FLIGHTS) else {"monte_carlo": old.get("monte_carlo")}
+        results = run(args.workers, args.flights, {k: v for k, v in kept.items() if v})
+    if args.monte_carlo:
+        results["monte_carlo"] = monte_carlo_summary(args.monte_carlo)
+    if not args.from_results or args.monte_carlo:
         results_path.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     needed = ("kinematic", "open")
     if all(all(k in results.get(f"{n}/{f}", {}) for k in needed) for n, f in ROWS):
         DOC.write_text(render(results))
         print(f"wrote {DOC}")
-    if not args.from_results:
+    if not args.from_results or args.monte_carlo:
         print(f"wrote {results_path}")
     return 0
 
