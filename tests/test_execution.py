@@ -209,7 +209,12 @@ def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
         assert s["renderer"] == "mujoco", s["renderer_note"]
     assert s["attitude_drift_max_rad"] < 1e-5
     assert s["momentum_max"] < 1e-8
-    assert s["tracking_error_max_rad"] < 1e-4
+    # the flown reference is the plan's own motion, whose joint rates step at the samples (the
+    # next extension holds another feature rate: 6.7e-3 rad/s here); the PD (w = 20 rad/s)
+    # lags each step and the held torques add a first-order error: measured 3.8e-4 rad (the
+    # C^1 curve flown before, not the plan's motion, stayed below 1e-4 rad)
+    step = np.abs(plan["joint_velocities"][2:] - plan.joint_velocities_end()[1:-1]).max()
+    assert step > 0 and s["tracking_error_max_rad"] < 1e-3
     # features measured from the images follow the plan's: within a pixel along the way (the
     # planned features are interpolated linearly between samples), to a few hundredths of a
     # pixel once at rest on the last sample (scaled units: the area by 2 sqrt(a_d))
