@@ -3,28 +3,20 @@
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import random_configuration, run_cli
+from conftest import IN_CI, random_configuration, require_mujoco, run_cli
 from reactionless.errors import ModelError
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.model import builtin_urdf
 
-IN_CI = os.environ.get("CI") == "true"
-os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen, no display
-try:
-    import mujoco  # noqa: F401
+mujoco = require_mujoco()
 
-    HAVE_MUJOCO = True
-except ImportError:  # pragma: no cover
-    HAVE_MUJOCO = False
-if not HAVE_MUJOCO and not IN_CI:
-    pytest.skip("mujoco is not installed (pip install '.[sim]')", allow_module_level=True)
 
+from reactionless.execute import simulate_execution  # noqa: E402
 from reactionless.execution import (  # noqa: E402
     ExecutionOptions,
     FreeFloatingInverseDynamics,
@@ -36,9 +28,7 @@ from reactionless.execution import (  # noqa: E402
 )
 from reactionless.execution.mjmodel import from_mujoco_state, to_mujoco_state  # noqa: E402
 from reactionless.execution.reference import sample_rates  # noqa: E402
-from reactionless.planfile import PlanFile, read_plan, write_plan  # noqa: E402
-from reactionless.planner import ImageSpaceRRT  # noqa: E402
-from reactionless.scenario import load_scenario  # noqa: E402
+from reactionless.planfile import PlanFile  # noqa: E402
 from reactionless.vision import feature_scale  # noqa: E402
 
 
@@ -150,7 +140,7 @@ def test_hermite_reference_interpolates_positions_and_rates_c1():
     jv = rng.normal(size=(N, n))
     jv[0] = 0.0
     pos = np.cumsum(np.vstack([np.zeros(n), 0.1 * jv[1:]]), axis=0)
-    ref = HermiteReference.from_plan(t, pos, jv)
+    ref = HermiteReference.from_samples(t, pos, jv)
     rates = sample_rates(jv)
     assert np.array_equal(rates[0], np.zeros(n)) and np.array_equal(rates[-1], np.zeros(n))
     np.testing.assert_array_equal(rates[2], jv[3])
@@ -211,20 +201,6 @@ def test_feedforward_inverse_dynamics_tracks_a_known_trajectory(physical_robot):
 
 
 # -- a short flight ---------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def short_plan(tmp_path_factory):
-    """The first 0.8 s of a plan of ``symmetric-physical`` (file and in memory)."""
-    sc = load_scenario("symmetric-physical")
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
-    path = tmp_path_factory.mktemp("exec") / "plan.npz"
-    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
-    plan = read_plan(path)
-    n = 9
-    per_sample = {k for k, v in plan.arrays.items() if v.ndim >= 1 and len(v) == plan.n_samples}
-    arrays = {k: (v[:n] if k in per_sample else v) for k, v in plan.arrays.items()}
-    return path, PlanFile(str(path), arrays, plan.meta)
-
-
 def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
     _, plan = short_plan
     res = execute_plan(plan, ExecutionOptions(engine="mujoco", hold=0.1))
@@ -233,7 +209,12 @@ def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
         assert s["renderer"] == "mujoco", s["renderer_note"]
     assert s["attitude_drift_max_rad"] < 1e-5
     assert s["momentum_max"] < 1e-8
-    assert s["tracking_error_max_rad"] < 1e-4
+    # the flown reference is the plan's own motion, whose joint rates step at the samples (the
+    # next extension holds another feature rate: 6.7e-3 rad/s here); the PD (w = 20 rad/s)
+    # lags each step and the held torques add a first-order error: measured 3.8e-4 rad (the
+    # C^1 curve flown before, not the plan's motion, stayed below 1e-4 rad)
+    step = np.abs(plan["joint_velocities"][2:] - plan.joint_velocities_end()[1:-1]).max()
+    assert step > 0 and s["tracking_error_max_rad"] < 1e-3
     # features measured from the images follow the plan's: within a pixel along the way (the
     # planned features are interpolated linearly between samples), to a few hundredths of a
     # pixel once at rest on the last sample (scaled units: the area by 2 sqrt(a_d))
@@ -259,8 +240,49 @@ def test_kinematic_engine_tracks_perfectly_and_conserves_momentum(short_plan):
     assert s["renderer"] == "opencv"
     assert s["tracking_error_max_rad"] < 1e-14  # rounding only
     assert s["momentum_max"] < 1e-9
-    # the base turns only between nodes: small but not zero
-    assert 0.0 < s["attitude_drift_max_rad"] < 1e-5
+    # the flown reference is the plan's own cubic Hermite: the base turns as verify's
+    # re-simulation of the file says (the C^1 curve of the held-rate plans turns it ~1e-7 rad)
+    assert plan.interpolation == "cubic_hermite"
+    a = plan.arrays
+    ex = simulate_execution(
+        plan.robot(),
+        plan.configurations()[0],
+        a["joint_velocities"],
+        float(plan.meta["dt"]),
+        8,
+        a["joint_positions"],
+        plan.joint_velocities_end(),
+    )
+    assert s["attitude_drift_max_rad"] < 1e-9
+    assert abs(s["attitude_drift_max_rad"] - ex.max_attitude_drift) < 1e-11
+
+
+def test_flight_reports_links_hiding_a_target_corner(short_plan):
+    _, plan = short_plan
+    opts = ExecutionOptions(engine="kinematic", hold=0.0, renderer="opencv", camera_rate=5.0)
+    s = execute_plan(plan, opts).summary()
+    assert s["occluded_samples"] == 0
+    assert s["occlusion"] == {
+        n: {"occluded_samples": 0, "first_time_s": None} for n in ("cam1", "cam2")
+    }
+    # camera 1's plate moved behind the base (the 0.5 m box at the origin): hidden at once
+    robot = plan.robot()
+    c = robot.camera_poses(plan.configurations()[0])[0].translation
+    meta = json.loads(json.dumps(plan.meta))
+    u = c / np.linalg.norm(c)
+    side = np.cross(u, [0.0, 0.0, 1.0]) * 0.05
+    meta["cameras"][0]["target"] = [
+        (-c + side).tolist(),
+        (-c + [0, 0, 0.05]).tolist(),
+        (-c - side).tolist(),
+        (-c - [0, 0, 0.05]).tolist(),
+    ]
+    hidden = execute_plan(PlanFile(plan.path, plan.arrays, meta), opts).summary()
+    assert hidden["occlusion"]["cam1"]["occluded_samples"] > 0
+    assert hidden["occlusion"]["cam1"]["first_time_s"] == 0.0
+    assert hidden["occlusion"]["cam2"]["occluded_samples"] == 0
+    assert hidden["status"] == "failure"
+    assert any("hides a target corner from cam1" in r for r in hidden["reasons"])
 
 
 def test_closed_loop_corrects_a_joint_offset(short_plan):
@@ -272,11 +294,31 @@ def test_closed_loop_corrects_a_joint_offset(short_plan):
     bad = PlanFile(plan.path, arrays, plan.meta)
     opts = dict(engine="kinematic", hold=3.0, renderer="opencv", camera_rate=10.0, rate=250.0)
     open_loop = execute_plan(bad, ExecutionOptions(**opts))
-    closed = execute_plan(bad, ExecutionOptions(**opts, closed_loop=True, gain=2.0))
+    closed = execute_plan(
+        bad, ExecutionOptions(**opts, closed_loop=True, gain=2.0, error_filter=0.1)
+    )
     e_open = np.abs(open_loop.measured_features[-1] - open_loop.planned_features[-1]).max()
     e_closed = np.abs(closed.measured_features[-1] - closed.planned_features[-1]).max()
     assert e_open > 1.0 and e_closed < 0.1 * e_open
     assert closed.summary()["attitude_drift_max_rad"] < 1e-5  # corrections are reactionless
+
+
+def test_closed_loop_low_passes_the_image_error(short_plan):
+    """Noisy images: without the filter each image steps the law's joint rates; with it the
+    rates change by a fraction h / error_filter of that per control step."""
+    _, plan = short_plan
+    # an image every 9 control steps, a plan sample every 25 (where the plan's rate steps)
+    opts = dict(engine="kinematic", hold=0.5, renderer="opencv", camera_rate=250 / 9, rate=250.0)
+    steps = {}
+    for tau in (0.0, 1.0):
+        r = execute_plan(
+            plan, ExecutionOptions(**opts, closed_loop=True, noise=0.5, error_filter=tau, seed=3)
+        )
+        # second differences: a step in the rate shows, the smooth motion does not
+        kinks = np.abs(np.diff(r.joint_velocities, 2, axis=0)).max(axis=1)
+        k = np.arange(9, len(kinks), 9)
+        steps[tau] = kinks[k[(k % 25 > 1) & (k % 25 < 24)] - 1].max()  # at each new image
+    assert steps[1.0] < 0.05 * steps[0.0], steps
 
 
 def test_cli_refuses_a_table1_plan_in_one_line_naming_physical(short_plan, tmp_path):

@@ -15,16 +15,20 @@ with every other option at its default (1 kHz control, 30 Hz images). The number
     python tools/make_execution_doc.py [--workers 2]        # ~1 h on two loaded cores
     python tools/make_execution_doc.py --from-results        # rewrite the doc from the JSON
     python tools/make_execution_doc.py --flights open_noise  # re-fly some, keep the others
+    python tools/make_execution_doc.py --from-results --monte-carlo montecarlo.csv
+        # the Monte Carlo section from `reactionless campaign .../montecarlo.toml` results
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from multiprocessing import Pool
 from pathlib import Path
 
@@ -53,9 +57,10 @@ def plan_row(name: str, nf: int, folder: str) -> str:
     from reactionless.scenario import load_scenario
 
     sc = load_scenario(f"{name}-physical", features=nf)
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    opts = replace(sc.options, time_limit=math.inf)  # the iterations decide, not the load
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     path = os.path.join(folder, f"{name}-{nf}.npz")
-    write_plan(path, res, sc.robot, sc.mounts, sc.options, sc.data)
+    write_plan(path, res, sc.robot, sc.mounts, opts, sc.data)
     return path
 
 
@@ -70,14 +75,21 @@ def fly(job: tuple[str, int, str, str]) -> tuple[str, int, str, dict]:
     s = execute_plan(plan, ExecutionOptions(**FLIGHTS[flight])).summary()
     s["wall_time_s"] = time.perf_counter() - t0
     s.pop("peak_torque_nm", None)
-    if flight == "kinematic":  # the held-rates model of verify, for comparison
+    if flight == "kinematic":  # verify's re-simulation of the file, for comparison
         robot = plan.robot()
         a = plan.arrays
         ex = simulate_execution(
-            robot, plan.configurations()[0], a["joint_velocities"], float(plan.meta["dt"]), 2
+            robot,
+            plan.configurations()[0],
+            a["joint_velocities"],
+            float(plan.meta["dt"]),
+            8,
+            a["joint_positions"],
+            plan.joint_velocities_end(),
         )
-        s["held_rates_drift_rad"] = ex.max_attitude_drift
+        s["verify_drift_rad"] = ex.max_attitude_drift
         s["plan_samples"] = plan.n_samples
+        s["interpolation"] = plan.interpolation
     return name, nf, flight, s
 
 
@@ -123,16 +135,18 @@ def render(results: dict) -> str:
     lines.append("\n## Where the drift comes from\n")
     lines.append(DRIFT_TEXT)
     lines.append(
-        "| row | mujoco (torques) [rad] | kinematic, Hermite reference [rad] "
-        "| held rates (verify's model) [rad] |"
+        "| row | mujoco (torques) [rad] | kinematic, the plan's Hermite at 1 kHz [rad] "
+        "| verify's re-simulation of the file [rad] | images with a hidden corner |"
     )
-    lines.append("|---|---:|---:|---:|")
+    lines.append("|---|---:|---:|---:|---:|")
     for n, f in ROWS:
         r = results[f"{n}/{f}"]
+        k = r["kinematic"]
         lines.append(
             f"| {n}, {f} | {_e(r['open']['attitude_drift_max_rad'])} "
-            f"| {_e(r['kinematic']['attitude_drift_max_rad'])} "
-            f"| {_e(r['kinematic']['held_rates_drift_rad'])} |"
+            f"| {_e(k['attitude_drift_max_rad'])} "
+            f"| {_e(k.get('verify_drift_rad', float('nan')))} "
+            f"| {r['open'].get('occluded_samples', 'n/a')} |"
         )
     lines.append("\n## 0.5 px measurement noise, open and closed loop\n")
     lines.append(
@@ -157,29 +171,121 @@ def render(results: dict) -> str:
                 f"| {a['status']} |"
             )
     lines.append(FOOTER)
+    mc = results.get("monte_carlo")
+    if mc:
+        lines += monte_carlo_lines(mc)
     return "\n".join(lines) + "\n"
+
+
+MC_FIGURES = (
+    ("flight_drift_max_rad", "attitude drift max [rad]", "e"),
+    ("flight_final_error_px", "final error, worst camera [px]", "f"),
+    ("flight_peak_torque_ratio", "peak torque / limit", "f"),
+    ("flight_tracking_error_rad", "tracking max [rad]", "e"),
+)
+
+
+def monte_carlo_summary(csv_path: Path) -> dict:
+    """Distributions (median, 95th percentile, max) per experiment of a montecarlo campaign's
+    results file (``reactionless campaign src/reactionless/campaigns/montecarlo.toml``)."""
+    import numpy as np
+
+    from reactionless.campaign.store import read_rows
+
+    rows = read_rows(csv_path)
+    out: dict = {"source": csv_path.name, "experiments": []}
+    for exp in sorted({r.experiment for r in rows}, key=lambda e: (e != "open", e)):
+        mine = [r for r in rows if r.experiment == exp and r.kind == "execute"]
+        flown = [r for r in mine if r.flight_drift_max_rad is not None]
+        d: dict = {"name": exp, "runs": len(mine), "flown": len(flown)}
+        d["succeeded"] = sum(r.status == "success" for r in flown)
+        d["occluded_runs"] = sum(bool(r.flight_occluded_samples) for r in flown)
+        for key, _, _ in MC_FIGURES:
+            if key == "flight_final_error_px":
+                vals = [max(c.flight_final_error_px for c in r.cameras) for r in flown]
+            else:
+                vals = [getattr(r, key) for r in flown]
+            if vals:
+                v = np.asarray(vals, dtype=float)
+                d[key] = {
+                    "median": float(np.median(v)),
+                    "p95": float(np.percentile(v, 95)),
+                    "max": float(v.max()),
+                }
+        out["experiments"].append(d)
+    return out
+
+
+def monte_carlo_lines(mc: dict) -> list[str]:
+    lines = [MC_TEXT]
+    lines.append(
+        "| loop | flights | "
+        + " | ".join(f"{label}: median / p95 / max" for _, label, _ in MC_FIGURES)
+        + " | images with a hidden corner | targets met |"
+    )
+    lines.append("|---|---:|" + "---:|" * len(MC_FIGURES) + "---:|---:|")
+    for d in mc["experiments"]:
+        exp = d["name"]
+        cells = []
+        for key, _, fmt in MC_FIGURES:
+            st = d.get(key)
+            if st is None:
+                cells.append("n/a")
+                continue
+            f = _e if fmt == "e" else (lambda x: f"{x:.2f}")
+            cells.append(" / ".join(f(st[k]) for k in ("median", "p95", "max")))
+        lines.append(
+            f"| {exp} | {d['flown']} of {d['runs']} | "
+            + " | ".join(cells)
+            + f" | {d['occluded_runs']} runs | {d['succeeded']} of {d['flown']} |"
+        )
+    lines.append(f"\nFrom `{mc['source']}`.\n")
+    return lines
+
+
+MC_TEXT = """
+## Robustness of the flight: Monte Carlo over model errors
+
+`reactionless campaign src/reactionless/campaigns/montecarlo.toml` (the one campaign harness,
+`kind = "execute"`: docs/campaigns.md) flies one plan of `symmetric-physical` (6 features,
+planner seed 0) once per seed in MuJoCo, each seed drawing a true world that the planner did not
+model: every body's mass, rotational inertia and centre of mass within +-10 %, each camera's
+`fx`, `fy`, `cx`, `cy` within +-2 %, an initial base rate of 1e-6 rad/s in a random direction
+(a small non-zero momentum), and 0.5 px measurement noise. The plan, the feed-forward and the
+closed-loop law keep the nominal model. Then
+`python tools/make_execution_doc.py --monte-carlo montecarlo.csv --from-results` writes this
+table (distributions over the flights; final error: the worse camera, measured with the noise).
+
+What it shows: the plan is reactionless for the nominal inertias only. With +-10 % errors the
+true coupling inertia differs and the base turns (the drift column, two to four orders of
+magnitude above the nominal flight's); the initial base rate adds `1e-6 rad/s x` the flight's
+duration. Open loop, the intrinsics errors move the image (a 2 % error of `cx` is 6 px): the
+cameras end where the plan says, which is not where the true cameras see the goal image. Closed
+loop, the law drives the measured image to the planned one, so the final error comes back to
+the noise, at the price of more base drift (the corrections are reactionless for the nominal
+model only).
+"""
 
 
 HEADER = (ROOT / "tools" / "execution_doc.md.in").read_text()
 DRIFT_TEXT = """\
-The three columns fly the same plan three ways: MuJoCo under joint torques; the Hermite joint
-reference tracked perfectly (`--engine kinematic`); the plan's joint rates held over each
-interval (the model of `verify`, `reactionless.execute`). The torque-controlled flight drifts as
-much as its reference does, to three digits: tracking errors of a few microradians do not
-matter and the momentum stays zero (about 1e-14). **The drift is the planned joint motion's**:
-the plan's nodes come from the Euler step of the law, so the motion is reactionless at the nodes
-only; between them the Hermite curve (like the held rates) turns the base. Where a row exceeds
-1e-6 rad open loop, a plan whose nodes are states of a continuous reactionless motion (issue 11,
-item 1: 4th-order integration of the law) is the remedy, not the controller.
+The columns fly the same plan three ways: MuJoCo under joint torques; the plan's own joint
+motion (version 2: the cubic Hermite with the law's rates at both ends of each interval)
+tracked perfectly at 1 kHz (`--engine kinematic`); and `verify`'s re-simulation of the file
+(the same Hermite, 8 Magnus substeps per interval). The two kinematic columns agree: the flown
+reference is the file's motion. The torque-controlled flight adds the PD's tracking error
+(the rate steps at the samples, where the next extension holds another feature rate): a few
+1e-4 rad of joint error and the drift of the last column but one. Hidden corners: camera
+images in which a link of the robot lies on a line of sight from the camera to a corner of its
+target (`occluded_samples` of `execute --json`: the URDF's link geometry against each line of
+sight, at every image).
 """
 FOOTER = """
 With noise, `final error` is what the noisy measurement reports at the last image (the noise is
 0.5 px per feature, about 0.87 px per camera for three features); `noise-free` is the same last
 image measured without the noise (open loop the noise does not change the motion, so it is the
-noise-free flight's). Closed-loop rows marked "not flown yet" need
-`python tools/make_execution_doc.py --flights closed_noise` (the closed loop changed after the
-first run: corrections added to the Hermite reference turned the base by up to 8.6e-4 rad on the
-10-feature rows; the law now flies the planned feature trajectory at every control step).
+noise-free flight's). Closed loop, the drift target of 1e-6 rad is the open loop's; what the
+closed loop adds is the PD's tracking of a reference that the images move.
 """
 
 
@@ -195,19 +301,29 @@ def main() -> int:
         help="fly only these (the others are kept from the results file)",
     )
     ap.add_argument("--results", type=Path, default=RESULTS, help="results JSON to update")
+    ap.add_argument(
+        "--monte-carlo",
+        type=Path,
+        metavar="CSV",
+        help="results of the montecarlo campaign: summarise them into the results and the doc",
+    )
     args = ap.parse_args()
     results_path = args.results
     old = json.loads(results_path.read_text()) if results_path.exists() else {}
     if args.from_results:
         results = old
     else:
-        results = run(args.workers, args.flights, old if args.flights != list(FLIGHTS) else {})
+        kept = old if args.flights != list(FLIGHTS) else {"monte_carlo": old.get("monte_carlo")}
+        results = run(args.workers, args.flights, {k: v for k, v in kept.items() if v})
+    if args.monte_carlo:
+        results["monte_carlo"] = monte_carlo_summary(args.monte_carlo)
+    if not args.from_results or args.monte_carlo:
         results_path.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     needed = ("kinematic", "open")
     if all(all(k in results.get(f"{n}/{f}", {}) for k in needed) for n, f in ROWS):
         DOC.write_text(render(results))
         print(f"wrote {DOC}")
-    if not args.from_results:
+    if not args.from_results or args.monte_carlo:
         print(f"wrote {results_path}")
     return 0
 

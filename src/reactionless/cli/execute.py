@@ -51,6 +51,12 @@ def register(sub) -> None:
     )
     e.add_argument("--gain", type=float, default=1.0, help="closed-loop gain [1/s] (default 1)")
     e.add_argument(
+        "--error-filter",
+        type=float,
+        default=1.0,
+        help="closed loop: time constant [s] of the image-error low-pass (default 1; 0: none)",
+    )
+    e.add_argument(
         "--hold",
         type=float,
         default=1.0,
@@ -83,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         noise=args.noise,
         closed_loop=args.closed_loop,
         gain=args.gain,
+        error_filter=args.error_filter,
         hold=args.hold,
         renderer=args.renderer,
         seed=args.seed,
@@ -127,6 +134,12 @@ def run(args: argparse.Namespace) -> int:
             f"joint tracking     max {s['tracking_error_max_rad']:.3g} rad, "
             f"final {s['tracking_error_final_rad']:.3g} rad"
         )
+        occ = ", ".join(
+            f"{k} {v['occluded_samples']}"
+            + (f" (first {v['first_time_s']:.3f} s)" if v["first_time_s"] is not None else "")
+            for k, v in s["occlusion"].items()
+        )
+        print(f"hidden corners     {occ or s['occlusion_note']} images with a link in the way")
         print(
             f"status             {s['status']}"
             + (f": {'; '.join(s['reasons'])}" if s["reasons"] else "")

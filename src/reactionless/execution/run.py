@@ -5,8 +5,10 @@ Loop, at the control rate (default 1 kHz, step ``h``), from ``t = 0`` to the pla
 ``hold`` seconds:
 
 1. on a camera tick (default 30 Hz): render each camera and measure the features from the
-   images (``cameras.py``);
-2. open loop, the joint reference is the plan's C^1 Hermite trajectory (``reference.py``).
+   images (``cameras.py``); check every line of sight from a camera to its target's corners
+   against the link geometry (``occlusion.py``: a hidden corner fails the flight);
+2. open loop, the joint reference is the plan's own joint motion between samples
+   (``reference.py``).
    Closed loop, the reactionless law flies the planned feature trajectory: at every control
    step, ``theta_dot_ref = J_r(q) (s_dot_planned(t) - gain (s_measured - s_planned(t)))``
    (eq. 6 at the current state: no base rotation there), with the error of the last image and
@@ -33,7 +35,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from reactionless.errors import ConfigurationError, PlanFileError
+from reactionless.errors import ConfigurationError, ModelError
 from reactionless.execute import attitude_angle
 from reactionless.execution.cameras import CameraRig, measure_features
 from reactionless.execution.mjmodel import (
@@ -43,11 +45,13 @@ from reactionless.execution.mjmodel import (
     import_mujoco,
     to_mujoco_state,
 )
+from reactionless.execution.occlusion import OcclusionCheck, OcclusionReport
+from reactionless.execution.perturb import ModelErrors
 from reactionless.execution.reference import FreeFloatingInverseDynamics, HermiteReference
 from reactionless.metrics import per_camera_errors
 from reactionless.planfile import PlanFile
-from reactionless.servo import EyeInHandSystem
-from reactionless.vision import feature_scale
+from reactionless.servo import CameraMount, EyeInHandSystem
+from reactionless.vision import PinholeCamera, feature_scale
 
 __all__ = ["ExecutionOptions", "ExecutionResult", "execute_plan", "plan_system", "LIMITS"]
 
@@ -68,6 +72,11 @@ class ExecutionOptions:
         noise: measurement noise [px] (``cameras.py``); needs ``seed``.
         closed_loop: correct the measured feature error with the reactionless law.
         gain: closed-loop gain [1/s].
+        error_filter: closed loop: time constant [s] of the first-order low-pass on the image
+            error (0: the last image's error as it is). Default 1 s, the inverse of the default
+            gain: noise and the per-image steps of the error no longer jump the joint rates
+            (measured on moderately-unsymmetric-physical, 10 features, 0.5 px noise: peak
+            torque 24x the effort limit without, 0.8x with).
         kp, kd: PD gains on the joint error [1/s^2], [1/s] (critically damped at 20 rad/s).
         hold: time [s] flown after the plan's last sample (holding its last position).
         renderer: ``"auto"``, ``"mujoco"`` or ``"opencv"``.
@@ -80,6 +89,7 @@ class ExecutionOptions:
     noise: float = 0.0
     closed_loop: bool = False
     gain: float = 1.0
+    error_filter: float = 1.0
     kp: float = 400.0
     kd: float = 40.0
     hold: float = 1.0
@@ -95,7 +105,7 @@ class ExecutionOptions:
                 raise ConfigurationError(f"--{k.replace('_', '-')} must be a positive number [Hz]")
         if self.camera_rate > self.rate:
             raise ConfigurationError("--camera-rate must not exceed --rate")
-        for k in ("noise", "gain", "kp", "kd", "hold"):
+        for k in ("noise", "gain", "error_filter", "kp", "kd", "hold"):
             v = getattr(self, k)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigurationError(f"{k} must be a finite number >= 0, got {v!r}")
@@ -107,7 +117,8 @@ class ExecutionResult:
     configuration, ``joint_velocities``, ``joint_reference``, ``joint_torques`` (K, n),
     ``attitude_drift`` (K,) [rad], ``momentum`` (K,) norm of the total momentum [SI]. Per camera
     tick (C rows): ``camera_time``, ``measured_features`` and ``planned_features`` (C, m), and
-    ``final_images`` (one per camera, the last tick)."""
+    ``final_images`` (one per camera, the last tick); ``occlusion``: at each camera tick,
+    whether a link hides a target corner from its camera (``occlusion.py``)."""
 
     options: ExecutionOptions
     renderer: str
@@ -128,6 +139,8 @@ class ExecutionResult:
     final_error_px: list[float] = field(default_factory=list)
     camera_names: list[str] = field(default_factory=list)
     final_error_clean_px: list[float] = field(default_factory=list)
+    occlusion: OcclusionReport | None = None
+    occlusion_note: str = ""
 
     def summary(self) -> dict[str, Any]:
         """The numbers of the report (``--json``)."""
@@ -145,6 +158,14 @@ class ExecutionResult:
             reasons.append(f"final error {max(bad):.3g} px > {LIMITS['final_error']:g}")
         if self.options.engine == "mujoco" and not ratio <= LIMITS["torque_ratio"]:
             reasons.append(f"peak torque {ratio:.3g} x the effort limit")
+        occ = self.occlusion
+        occluded = sum(occ.occluded_samples) if occ is not None else 0
+        if occ is not None and occluded:
+            k = next(i for i, n in enumerate(occ.occluded_samples) if n)
+            reasons.append(
+                f"a link hides a target corner from {occ.camera_names[k]} "
+                f"(first at {occ.first_time_s[k]:.3f} s)"
+            )
         return {
             "engine": self.options.engine,
             "renderer": self.renderer,
@@ -165,6 +186,9 @@ class ExecutionResult:
             "tracking_error_max_rad": float(track.max()),
             "tracking_error_final_rad": float(track[-1].max()),
             "momentum_max": float(self.momentum.max()),
+            "occluded_samples": occluded,
+            "occlusion": occ.to_dict() if occ is not None else {},
+            "occlusion_note": self.occlusion_note,
             "status": "failure" if reasons else "success",
             "reasons": reasons,
         }
@@ -173,16 +197,15 @@ class ExecutionResult:
 def plan_system(plan: PlanFile) -> EyeInHandSystem:
     """The eye-in-hand system of a plan file (robot, cameras, each camera's features). The
     orientation feature is not measured from images here: refused in one line."""
-    specs = plan.feature_specs()
-    if any(sp.orientation for sp in specs):
+    if any(sp.orientation for sp in plan.feature_specs()):
         raise ConfigurationError(
             f"{plan.path}: execute measures centroid, area and corner features from images; "
             "the orientation feature is not supported yet"
         )
-    system = EyeInHandSystem(plan.robot(), plan.mounts(), specs)
-    if list(system.feature_names) != list(plan.meta["feature_names"]):
-        raise PlanFileError(f"{plan.path}: feature names in the file do not match its cameras")
-    return system
+    return plan.system()
+
+
+_INTRINSICS = ("fx", "fy", "cx", "cy", "width", "height")
 
 
 def _planned(plan_time: np.ndarray, feats: np.ndarray, t: float) -> np.ndarray:
@@ -193,8 +216,13 @@ def execute_plan(
     plan: PlanFile,
     options: ExecutionOptions = ExecutionOptions(),  # noqa: B008 (immutable)
     progress: Callable[[float], None] | None = None,
+    errors: ModelErrors | None = None,
 ) -> ExecutionResult:
     """Fly ``plan`` (module docstring). ``progress(fraction)`` is called now and then.
+
+    ``errors``: the simulated robot and cameras differ from the plan's model by a draw of
+    these errors, and the flight starts with that draw's base rate (``perturb.py``; ``mujoco``
+    engine only); the controller, the feed-forward and the law keep the plan's model.
 
     Raises :class:`ModelError` (one line, naming the ``physical`` variant) for a robot whose
     inertias are not physical, for either engine (the kinematic engine needs ``H_b`` too)."""
@@ -205,10 +233,25 @@ def execute_plan(
     a = plan.arrays
     cams = plan.meta["cameras"]
     h = 1.0 / options.rate
-    mj = build_mujoco(robot, h, cams, [m.target.corners for m in system.mounts])
+    truth = errors.draw(robot, cams) if errors is not None else None
+    if truth is not None and options.engine != "mujoco":
+        raise ConfigurationError("model errors need the mujoco engine (true dynamics)")
+    true_robot, true_cams = (truth.robot, truth.cameras) if truth else (robot, cams)
+    mj = build_mujoco(true_robot, h, true_cams, [m.target.corners for m in system.mounts])
     data = mujoco.MjData(mj.model)
-    rig = CameraRig(mj, system.mounts, options.renderer)
-    ref = HermiteReference.from_plan(a["time"], a["joint_positions"], a["joint_velocities"])
+    true_mounts = [
+        CameraMount(m.name, m.frame, PinholeCamera(*(c[k] for k in _INTRINSICS)), m.target)
+        for m, c in zip(system.mounts, true_cams, strict=True)
+    ]
+    rig = CameraRig(mj, true_mounts, options.renderer)
+    try:
+        sight: OcclusionCheck | None = OcclusionCheck(robot, system.mounts)
+    except ModelError as exc:  # e.g. a mesh that cannot be read: fly, say it was not checked
+        sight, occlusion_note = None, f"occlusion not checked: {exc}"
+    else:
+        occlusion_note = ""
+    occlusion = sight.report() if sight is not None else None
+    ref = HermiteReference.from_plan(plan)
     ID = FreeFloatingInverseDynamics(robot)
     rng = np.random.default_rng(options.seed)
     s_d = np.asarray(a["desired_features"], dtype=float)
@@ -218,6 +261,8 @@ def execute_plan(
     n = robot.n_joints
     q = plan.configurations()[0].copy()
     v = np.zeros(robot.nv)
+    if truth is not None:
+        v[:6] = truth.base_twist
     steps = int(np.ceil((ref.duration + options.hold) * options.rate - 1e-9))
     every = max(1, int(round(options.rate / options.camera_rate)))
     rows = steps + 1
@@ -231,6 +276,7 @@ def execute_plan(
     cam_t, meas, planned = [], [], []
     theta_cl = q[7:].copy()  # closed loop: the reference, integrated from the law's rates
     error = np.zeros(len(s_d))  # closed loop: measured - planned features of the last image
+    filtered = np.zeros(len(s_d))  # closed loop: the error low-passed
     images: list[np.ndarray] = []
     dof = mj.dof_joint
     kinematic = options.engine == "kinematic"
@@ -249,6 +295,8 @@ def execute_plan(
         th_r, thd_r, thdd_r = ref(t)
         if k % every == 0 or k == rows - 1:
             images = rig.images(data)
+            if sight is not None and occlusion is not None:
+                occlusion.record(t, sight.hidden(q))
             s = _measure(images, system, plan_feats, a["time"], t, options.noise, scale, rng)
             sp = _planned(a["time"], plan_feats, t)
             cam_t.append(t)
@@ -257,8 +305,16 @@ def execute_plan(
             if options.closed_loop and np.all(np.isfinite(s)):
                 error = s - sp
         if options.closed_loop:  # the law at the current state: reactionless at every step
-            s_dot = _planned_rate(a["time"], plan_feats, t) - options.gain * error
-            th_r, thd_r = theta_cl, system.evaluate(q).theta_dot(s_dot)
+            # the image error, low-passed (time constant ``error_filter``): a continuous rate
+            if options.error_filter > 0:
+                de = (error - filtered) / options.error_filter
+                filtered = filtered + h * de
+            else:
+                de, filtered = np.zeros_like(error), error
+            law = system.evaluate(q)
+            s_dot = _planned_rate(a, t) - options.gain * filtered
+            th_r, thd_r = theta_cl, law.theta_dot(s_dot)
+            thdd_r = thdd_r - options.gain * law.theta_dot(de)  # the correction's own rate
         Q[k], TD[k], REF[k] = q, v[6:], th_r
         DRIFT[k] = attitude_angle(Q[0], q)
         MOM[k] = float(np.linalg.norm(robot.centroidal_momentum(q, v)))
@@ -307,6 +363,8 @@ def execute_plan(
         [float(e) for e in final_err],
         [m.name for m in system.mounts],
         [float(e) for e in clean_err],
+        occlusion,
+        occlusion_note,
     )
 
 
@@ -324,12 +382,14 @@ def _measure(images, system, plan_feats, plan_time, t, noise, scale, rng) -> np.
     return s
 
 
-def _planned_rate(plan_time: np.ndarray, feats: np.ndarray, t: float) -> np.ndarray:
-    """Rate [px/s] of the planned feature trajectory (linear between samples, 0 after the end)."""
+def _planned_rate(a: dict, t: float) -> np.ndarray:
+    """The plan's feature rate [px/s] at ``t``: ``feature_velocities[i]``, the raw rate the
+    plan holds over the interval ``(t_{i-1}, t_i]`` (0 after the end)."""
+    plan_time = a["time"]
     if t >= plan_time[-1]:
-        return np.zeros(feats.shape[1])
-    i = min(int(np.searchsorted(plan_time, t, side="right")) - 1, len(plan_time) - 2)
-    return (feats[i + 1] - feats[i]) / (plan_time[i + 1] - plan_time[i])
+        return np.zeros(a["feature_velocities"].shape[1])
+    i = min(max(int(np.searchsorted(plan_time, t, side="right")), 1), len(plan_time) - 1)
+    return np.asarray(a["feature_velocities"][i], dtype=float)
 
 
 def _path(ref: HermiteReference, closed: bool, t: float, th: np.ndarray, thd: np.ndarray):
