@@ -132,6 +132,46 @@ def test_self_motion_keeps_image_and_attitude_and_climb_raises_mu():
     assert system.evaluate(sc.robot.integrate(st.robot.q, v, 0.1)).mu > st.mu
 
 
+def test_smooth_climb_is_continuous_across_a_ridge_of_mu():
+    """Climbing along the self-motion from mu-wall-depth's start, mu peaks within 0.1 rad: there
+    the "sign" climb reverses at full rate between two states 0.01 rad apart (it chatters, and
+    an RK4 step across the ridge nets no climb while its end rates carry it all: border-both's
+    1.7e-6 rad executed drift); the "smooth" climb fades out there and stays continuous."""
+    sc = load_scenario("hard/mu-wall-depth")
+    system = sc.system()
+    st = system.evaluate(sc.q_init)
+    mu_min = st.mu / 1.5
+    prev_st, prev = st, climb_velocity(system, st, 1.0, mu_min, "sign")
+    for _ in range(100):
+        st = system.evaluate(system.robot.integrate(prev_st.robot.q, prev, 0.01))
+        v = climb_velocity(system, st, 1.0, mu_min, "sign")
+        if v[6:] @ prev[6:] < 0:
+            break
+        prev_st, prev = st, v
+    else:
+        pytest.fail("no ridge of mu along the self-motion")
+    assert np.linalg.norm(v[6:] - prev[6:]) > 0.9  # "sign": a jump of about twice the rate
+    a = climb_velocity(system, prev_st, 1.0, mu_min, "smooth")
+    b = climb_velocity(system, st, 1.0, mu_min, "smooth")
+    assert np.linalg.norm(a[6:] - b[6:]) < 0.05
+    assert max(np.linalg.norm(a[6:]), np.linalg.norm(b[6:])) < 0.05  # faded out at the ridge
+
+
+def test_smooth_climb_needs_a_one_dimensional_self_motion():
+    """With the orientation set (8 features) the self-motion is 3-dimensional and SVD picks an
+    arbitrary direction in it: the smooth climb does nothing there."""
+    sc = load_scenario("hard/mu-wall-depth")
+    data = dict(sc.data)
+    data["features"] = {}
+    data["cameras"] = [
+        {**c, "features": ["centroid", "area", "orientation"]} for c in sc.data["cameras"]
+    ]
+    system = scenario_from_dict(data).system()
+    st = system.evaluate(sc.q_init)
+    assert climb_velocity(system, st, 1.0, st.mu / 1.5, "sign").any()
+    assert not climb_velocity(system, st, 1.0, st.mu / 1.5, "smooth").any()
+
+
 def test_climb_crosses_the_last_pixels_along_mu_min():
     """mu-wall-depth: without the climb the tree ends 1.5-2.3 px away after 3,000 iterations."""
     sc = load_scenario("hard/mu-wall-depth")
@@ -144,6 +184,61 @@ def test_climb_crosses_the_last_pixels_along_mu_min():
         sc.q_init, sc.desired_features, seed=0
     )
     assert res0.outcome.status == "failure"
+
+
+# -- the executed motion of hard plans: growth bound, settling gain, counted evaluations ---------
+@pytest.fixture(scope="module")
+def roll15():
+    """roll15-one planned with its own options (the default preset), and its verdict."""
+    sc = load_scenario("hard/roll15-one")
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    return sc, res, verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, sc.options))
+
+
+def _drift(verdict) -> float:
+    return next(c.value for c in verdict.checks if c.name == "executed_attitude_drift")
+
+
+def test_growth_bound_keeps_a_roll_far_inside_the_executed_drift_limit(roll15):
+    """With 10 features a roll's joint rates grow 0.10 -> 0.22 rad/s within every step (the
+    feature rate is held while the weak directions turn); the cubic Hermite then rotates the
+    base by up to 4e-11 rad per sample: 7.8e-10 rad over roll15-one, 1.1e-9 (over verify's
+    1e-9) over roll90-one. Lowering the filter's bound by the parent step's growth halves it."""
+    sc, res, verdict = roll15
+    assert verdict.passed and _drift(verdict) < 5e-10
+    opts = replace(sc.options, growth_exponent=0.0)
+    res0 = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert _drift(verify_plan(PlanFile.from_result(res0, sc.robot, sc.mounts, opts))) > 5e-10
+
+
+def test_settle_gain_shortens_the_settling(roll15):
+    sc, res, verdict = roll15
+    assert verdict.passed and sc.options.settle_gain == 2.0
+    opts = replace(sc.options, settle_gain=0.0)
+    res0 = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res0.outcome.status == "success"
+    assert res.stats.settle_steps < 0.6 * res0.stats.settle_steps  # measured 22 vs 50
+
+
+def test_law_evaluations_count_the_climbs_finite_differences():
+    """With mu_min = 1.5e5 mu-wall-depth climbs from its start (mu = 2.54e5 < 2 mu_min): every
+    system evaluation of the search, the climb's finite differences included, is in
+    ``law_evaluations`` (the root's is not)."""
+    sc = load_scenario("hard/mu-wall-depth")
+    system = sc.system()
+    calls = 0
+    evaluate = system.evaluate
+
+    def counted(*args, **kwargs):
+        nonlocal calls
+        calls += 1
+        return evaluate(*args, **kwargs)
+
+    system.evaluate = counted  # type: ignore[method-assign]
+    opts = replace(sc.options, substeps=1, settle=False, max_iterations=20, mu_min=1.5e5)
+    res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.stats.law_evaluations == calls - 1
+    assert calls > 1 + 4 * res.stats.iterations  # 4 per RK4 step, and the climb's
 
 
 # -- presets --------------------------------------------------------------------------------------
@@ -176,9 +271,19 @@ def test_scenario_presets(roll):
 
 def test_hard_suite_is_shipped():
     names = builtin_scenarios("hard")
-    assert len(names) >= 10
+    assert len(names) >= 20
     for name in names:
         sc = load_scenario(name)
-        assert sc.n_features == 10 and sc.options.preset == "default"
+        assert sc.options.preset == "default" and sc.data["planner"]["preset"] == "default"
+        if name.endswith("-orientation"):  # the orientation set, the same goal
+            assert sc.system().feature_names == tuple(
+                f"{c}.{f}" for c in ("cam1", "cam2") for f in ("xg", "yg", "a", "alpha")
+            )
+            ten = load_scenario(name.removesuffix("-orientation"))
+            assert np.array_equal(
+                sc.data["desired"]["joint_positions"], ten.data["desired"]["joint_positions"]
+            )
+        else:
+            assert sc.n_features == 10 and f"{name}-orientation" in names
     with pytest.raises(ScenarioError, match="suite"):
         builtin_scenarios("easy")

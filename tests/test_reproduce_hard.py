@@ -16,7 +16,15 @@ from reactionless.reproduce import EXTRA, load_suite, suite_rows
 from reactionless.reproduce_report import BEGIN, END, ReportContext, Rows, markdown, summarize
 from reactionless.scenario import builtin_scenarios
 
-CHANGES = {"max_joint_rate", "connect_steps", "mu_climb", "gain"}
+CHANGES = {
+    "max_joint_rate",
+    "connect_steps",
+    "mu_climb",
+    "climb_profile",
+    "growth_exponent",
+    "settle_gain",
+    "gain",
+}
 
 
 def _opts(spec, exp, scenario="hard/roll30-one"):
@@ -26,11 +34,15 @@ def _opts(spec, exp, scenario="hard/roll30-one"):
 def test_hard_suite_runs_every_hard_scenario_with_its_experiments():
     spec = load_suite("hard", seeds=3)
     hard = builtin_scenarios("hard")
-    assert len(hard) == 15 and suite_rows(spec) == [(n, 10) for n in _spec_order(spec)]
+    # 15 goals with the paper's 10 features, the same 15 with the orientation set (8)
+    assert len(hard) == 30
+    assert suite_rows(spec) == [
+        (n, 8 if n.endswith("-orientation") else 10) for n in _spec_order(spec)
+    ]
     assert sorted(n for n, _ in suite_rows(spec)) == hard
     by_exp = {e: [r for r in spec.runs if r.experiment == e] for e in spec.experiments}
-    assert len(by_exp["planner"]) == 15 * 3 and len(by_exp["paper"]) == 15 * 3
-    assert {r.seed for r in by_exp["direct"]} == {0} and len(by_exp["direct"]) == 15
+    assert len(by_exp["planner"]) == 30 * 3 and len(by_exp["paper"]) == 30
+    assert {r.seed for r in by_exp["direct"]} == {0} and len(by_exp["direct"]) == 30
     assert all(r.kind == "direct" for r in by_exp["direct"] + by_exp["direct_paper"])
     planner = _opts(spec, "planner")
     # the planner: each scenario's own options, the default preset

@@ -226,12 +226,37 @@ preset = "default"          # docs/planner.md, "Presets"
 """
 
 
+#: Suffix of the orientation-set variant of each scenario (same goal, other features).
+ORIENTATION = "-orientation"
+ORIENTATION_FEATURES = '["centroid", "area", "orientation"]'
+FEATURES_10 = """[features]
+count = 10                  # 6: centroid + area per camera; 10: plus one corner per camera
+corner = 0                  # target corner used by the 10-feature vector
+
+"""
+
+
 def scenario_text(name: str) -> str:
-    nature, description, delta = SUITE[name]
+    """The scenario file of ``name``: a key of :data:`SUITE` (the paper's 10 features), or
+    that key plus :data:`ORIENTATION` (each camera ``["centroid", "area", "orientation"]``,
+    8 features, the same desired joint configuration)."""
+    orientation = name.endswith(ORIENTATION)
+    key = name.removesuffix(ORIENTATION)
+    nature, description, delta = SUITE[key]
     base = (ROOT / "src" / "reactionless" / "scenarios" / "symmetric.toml").read_text()
     body = base[base.index("[robot]") : base.index("[desired]")]
-    body = body.replace("count = 6                   # 6:", "count = 10                  # 6:")
-    assert "count = 10" in body
+    old = body[body.index("[features]") : body.index("# One [[cameras]]")]
+    if orientation:
+        description += "; orientation features (centroid, area, alpha per camera)"
+        body = body.replace(old, "")
+        lines = body.split("\n")
+        body = "\n".join(
+            ln + (f"\nfeatures = {ORIENTATION_FEATURES}" if ln.startswith("frame = ") else "")
+            for ln in lines
+        )
+        assert body.count("features = [") == 2, body
+    else:
+        body = body.replace(old, FEATURES_10)
     joints = ", ".join(repr(round(h + d, 12)) for h, d in zip(HOME, delta, strict=True))
     return (
         HEADER.format(name=name, nature=nature, description=description)
@@ -241,10 +266,15 @@ def scenario_text(name: str) -> str:
     )
 
 
+def names() -> list[str]:
+    """Every scenario of the suite: the 10-feature ones, then their orientation variants."""
+    return [*SUITE, *(k + ORIENTATION for k in SUITE)]
+
+
 def generate() -> list[Path]:
     OUT.mkdir(parents=True, exist_ok=True)
     written = []
-    for name in SUITE:
+    for name in names():
         p = OUT / f"{name}.toml"
         p.write_text(scenario_text(name))
         written.append(p)
@@ -319,7 +349,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"wrote {p.relative_to(ROOT)}")
         return 0
     np.seterr(all="ignore")
-    for name in a.only or list(SUITE):
+    for name in a.only or names():
         row = measure(name, range(a.first_seed, a.first_seed + a.seeds), a.preset)
         if a.json:
             print(json.dumps(row), flush=True)

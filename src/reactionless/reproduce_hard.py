@@ -20,6 +20,9 @@ ABLATIONS = (
     ("no_filter", "no filter (`max_joint_rate = 0`)"),
     ("no_connect", "no connect (`connect_steps = 0`)"),
     ("no_climb", "no climb (`mu_climb = 0`)"),
+    ("sign_climb", 'sign climb (`climb_profile = "sign"`)'),
+    ("no_growth", "no growth bound (`growth_exponent = 0`)"),
+    ("no_settle_gain", "settling at the gain (`settle_gain = 0`)"),
     ("paper_gain", "paper gain (`gain = 0.4`)"),
     ("paper", "`paper` preset"),
 )
@@ -34,8 +37,9 @@ def intro(ctx: ReportContext) -> list[str]:
         "shared and loaded: times are not benchmarks). The runs are the campaign "
         "`src/reactionless/campaigns/hard.toml` (docs/campaigns.md), one row each in "
         "`runs.csv`; every plan is re-checked by the `verify` logic and one that fails it "
-        "counts as a failure. Budgets: 5,000 iterations for the planner (`default` preset), "
-        "1,500 for the `paper` preset and the ablations; no wall-clock limit.",
+        "counts as a failure. Budgets: 3,000 iterations for the planner (`default` preset), "
+        "1,500 for the `paper` preset and the ablations (seed 0; the ablations on the "
+        "10-feature goals only); no wall-clock limit.",
     ]
 
 
@@ -87,6 +91,7 @@ def _keep(st: dict[str, Any]) -> dict[str, Any]:
         "failed_checks",
         "iterations_median",
         "iterations_max",
+        "law_evaluations_median",
         "nodes_median",
         "wall_time_s_median",
         "min_mu_min",
@@ -129,16 +134,17 @@ def _rows_md(entries: list[dict[str, Any]], ctx: ReportContext) -> list[str]:
         "",
         "| scenario | direct servo, lambda = 1 (`default`) | "
         + ("direct servo, lambda = 0.4 (`paper`) | " if paper_gain else "")
-        + "planner verified / seeds | median iterations (max) | median time [s] | min mu | "
-        "executed drift [rad] |",
-        "|---|---|" + ("---|" if paper_gain else "") + "---|---|---|---|---|",
+        + "planner verified / seeds | median iterations (max) | median law evaluations | "
+        "median time [s] | min mu | executed drift [rad] |",
+        "|---|---|" + ("---|" if paper_gain else "") + "---|---|---|---|---|---|",
     ]
     for e in entries:
         L.append(
             f"| `{e['scenario']}` | {_outcome(e['direct'])} | "
             + (f"{_outcome(e['direct_paper'])} | " if paper_gain else "")
             + f"{e['solved']} / {e['runs']} | {fmt_count(e['iterations_median'])} "
-            f"({fmt_count(e['iterations_max'])}) | {fmt(e['wall_time_s_median'])} | "
+            f"({fmt_count(e['iterations_max'])}) | {fmt_count(e['law_evaluations_median'])} | "
+            f"{fmt(e['wall_time_s_median'])} | "
             f"{fmt(e['min_mu_min'])} | {fmt(e['executed_attitude_drift_rad_median'])} "
             f"({fmt(e['executed_attitude_drift_rad_max'])}) |"
         )
@@ -186,8 +192,8 @@ def _ablation_md(entries: list[dict[str, Any]], ctx: ReportContext) -> list[str]
     L = [
         "## The paper's planner, and each change removed from `default`",
         "",
-        "Verified / seeds (median iterations). `default` has a budget of 5,000 iterations, the "
-        "others 1,500.",
+        "Verified / seeds (median iterations). `default` has a budget of 3,000 iterations, the "
+        "others 1,500 (seed 0).",
         "",
         "| scenario | " + " | ".join(label for _, label in cols) + " |",
         "|---|" + "---|" * len(cols),

@@ -130,6 +130,7 @@ def _min(xs) -> float:
 
 
 SCALAR_STATS = (
+    "law_evaluations",
     "nodes",
     "nodes_before_settling",
     "settle_steps",

@@ -327,10 +327,11 @@ def _law_consistency(
     sdot, jv, jv_end = a["feature_velocities"], a["joint_velocities"], plan.joint_velocities_end()
     opts = plan.meta["planner"]
     mu_climb, mu_min = float(opts.get("mu_climb", 0.0)), float(opts.get("mu_min", 0.0))
+    profile = str(opts.get("climb_profile", "sign"))  # plans written before the option: "sign"
     z_d = scale * a["desired_features"]
 
     def extra_at(st):
-        return faded_climb(system, st, scale, z_d, mu_climb, mu_min)
+        return faded_climb(system, st, scale, z_d, mu_climb, mu_min, profile)
 
     def law(st, sd):
         v = reactionless_velocity(st.law.J_r, st.B_r, sd)

@@ -57,6 +57,7 @@ class RunRow:
     The first fields name the run; ``time``, ``solved``, ``graph_states`` follow OMPL's benchmark
     log. ``options`` are every planner option of the run (``opt_<name>`` columns); ``profile``
     (not a column) holds the sampled velocity profiles when the run was asked for them.
+    ``law_evaluations``: the planner's count (``PlanStats.law_evaluations``, load-independent).
     """
 
     run_key: str
@@ -73,6 +74,7 @@ class RunRow:
     time: float | None = None
     graph_states: int | None = None
     iterations: int | None = None
+    law_evaluations: int | None = None
     nodes: int | None = None
     nodes_before_settling: int | None = None
     path_nodes: int | None = None

@@ -202,6 +202,7 @@ def _row(result, sc, opts, verdict, key, ident, profile, t0) -> RunRow:
         time=st.wall_time_s,
         graph_states=st.nodes,
         iterations=st.iterations,
+        law_evaluations=st.law_evaluations,
         nodes=st.nodes,
         nodes_before_settling=st.nodes - st.settle_steps,
         path_nodes=len(tr),

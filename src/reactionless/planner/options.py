@@ -12,6 +12,7 @@ __all__ = ["PlannerOptions", "PRESETS", "DEFAULT_PRESET"]
 
 FeatureUpdate = Literal["measured", "integrated"]
 Integrator = Literal["rk4", "euler"]
+ClimbProfile = Literal["smooth", "sign"]
 
 #: Named sets of option values (docs/planner.md, "Presets"); every other option keeps the
 #: dataclass default. ``paper`` is Algorithm 1 with the existing remedies (the dataclass defaults
@@ -23,6 +24,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         "max_joint_rate": 0.1,
         "connect_steps": 500,
         "mu_climb": 0.3,
+        "climb_profile": "smooth",
+        "growth_exponent": 0.5,
+        "settle_gain": 2.0,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
 }
@@ -80,11 +84,22 @@ class PlannerOptions:
             [rad/s] ...
         settle_error: ... and the scaled feature error is below this [scaled px].
         settle_max_steps: at most this many settling steps.
+        settle_gain: ``lambda`` of eq. 3 while settling [1/s]; 0 (the paper): ``gain``. With
+            ``beta = 1/2`` the settling error shrinks per step by the larger root of
+            ``x^2 - (2 - beta (1 + lambda dt)) x + (1 - beta)``: 0.885 at ``lambda dt = 0.1``,
+            the fastest possible ``sqrt(1 - beta) = 0.707`` from ``lambda dt = 0.18`` on.
         max_joint_rate: bound of the weak-direction filter of the feature velocity
             (:func:`reactionless.planner.steering.filter_weak`) [rad/s]: when the reactionless
             law would need a joint-rate norm above it, the components of the feature velocity
             along the map's weak directions are attenuated (damped least squares) until it does
             not. 0 disables it (the paper).
+        growth_exponent: ``gamma``: the filter's bound ``max_joint_rate`` is divided by
+            ``rho^gamma``, ``rho >= 1`` how much the joint-rate norm grew along the step that made
+            the parent (:func:`reactionless.planner.rrt.rate_growth`). With the feature rate held
+            over a step, the rates can double within it where the weak directions turn (rolls
+            with 10 features: 0.10 -> 0.22 rad/s in 0.1 s, every step); the plan file's cubic
+            Hermite follows such a profile only to ~4e-11 rad of base rotation per sample, which
+            adds up to the 1e-9 rad limit of verify over a 90 deg roll. 0 disables it.
         connect_steps: after every new node, continue goal-directed extensions from it towards
             ``s_d`` (the local planner of eq. 3 with ``s_r = s_d``) for at most this many steps,
             while each step brings the tree closer to the goal (RRT-Connect's greedy "connect";
@@ -94,6 +109,10 @@ class PlannerOptions:
             :func:`reactionless.planner.steering.climb_velocity`), added to every extension
             from a node whose ``mu`` is below ``2 mu_min`` (full rate at ``mu_min``). 0 disables
             it (the paper).
+        climb_profile: shape of that climb: ``"smooth"`` (default) a C2 function of the
+            configuration that fades out at a ridge of ``mu``; ``"sign"`` the earlier ramp with
+            the sign of the gradient, which chatters at a ridge and makes the executed cubic
+            Hermite rotate the base (:func:`reactionless.planner.steering.climb_velocity`).
     """
 
     preset: str = "paper"
@@ -119,9 +138,12 @@ class PlannerOptions:
     settle_joint_velocity: float = 1e-4
     settle_error: float = 0.1
     settle_max_steps: int = 2000
+    settle_gain: float = 0.0
     max_joint_rate: float = 0.0
+    growth_exponent: float = 0.0
     connect_steps: int = 0
     mu_climb: float = 0.0
+    climb_profile: ClimbProfile = "smooth"
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -205,6 +227,11 @@ class PlannerOptions:
             "expected an integer >= 0",
         )
         need(
+            _num(self.settle_gain) and math.isfinite(self.settle_gain) and self.settle_gain >= 0,
+            "settle_gain",
+            "expected a finite number >= 0 [1/s] (0: the gain)",
+        )
+        need(
             _num(self.max_joint_rate)
             and math.isfinite(self.max_joint_rate)
             and self.max_joint_rate >= 0,
@@ -212,9 +239,21 @@ class PlannerOptions:
             "expected a finite number >= 0 [rad/s]",
         )
         need(
+            _num(self.growth_exponent)
+            and math.isfinite(self.growth_exponent)
+            and self.growth_exponent >= 0,
+            "growth_exponent",
+            "expected a finite number >= 0",
+        )
+        need(
             _num(self.mu_climb) and math.isfinite(self.mu_climb) and self.mu_climb >= 0,
             "mu_climb",
             "expected a finite number >= 0 [rad/s]",
+        )
+        need(
+            self.climb_profile in ("smooth", "sign"),
+            "climb_profile",
+            'expected "smooth" or "sign"',
         )
         need(
             _is_int(self.connect_steps) and self.connect_steps >= 0,

@@ -26,14 +26,14 @@ from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
 from reactionless.planner.sampling import FeatureSampler
-from reactionless.planner.steering import climb_velocity, filter_weak
+from reactionless.planner.steering import climb_velocity, filter_weak, smoothstep
 from reactionless.planner.tree import Tree
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
 
-__all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES", "faded_climb"]
+__all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES", "faded_climb", "rate_growth"]
 
-#: The self-motion climb fades out quadratically within this distance of the goal [scaled px].
+#: The self-motion climb fades out within this distance of the goal [scaled px].
 CLIMB_FADE = 2.0
 
 #: The one list of rejection causes (planner counters, summaries, campaign columns).
@@ -54,16 +54,37 @@ def faded_climb(
     z_d: np.ndarray,
     mu_climb: float,
     mu_min: float,
+    profile: str = "sign",
+    evaluate: Callable[[np.ndarray], SystemState] | None = None,
 ) -> np.ndarray | None:
     """The self-motion velocity (nv,) added to extensions from ``st`` (option ``mu_climb``),
     faded out within :data:`CLIMB_FADE` of the goal ``z_d`` [scaled px] (so the plan still ends
-    at rest); ``None`` when the option is off. ``S``: the feature scale; ``mu_climb`` [rad/s]
-    and ``mu_min`` the options."""
+    at rest); ``None`` when the option is off. ``S``: the feature scale; ``mu_climb`` [rad/s],
+    ``mu_min`` and ``profile`` (``climb_profile``) the options. The ``"smooth"`` profile fades
+    with :func:`~reactionless.planner.steering.smoothstep`, the ``"sign"`` one quadratically.
+    ``evaluate``: passed to :func:`~reactionless.planner.steering.climb_velocity`."""
     if mu_climb <= 0:
         return None
     e = float(np.linalg.norm(S * st.features - z_d))
-    rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
-    return climb_velocity(system, st, rate, mu_min)
+    if profile == "smooth":
+        rate = mu_climb * smoothstep(e / CLIMB_FADE)
+    else:
+        rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
+    return climb_velocity(system, st, rate, mu_min, profile, evaluate)
+
+
+def rate_growth(tree: Tree, p: int, S: np.ndarray) -> float:
+    """How much the joint-rate norm of the reactionless law grew along the step that made node
+    ``p`` (its feature rate held, eq. 7): ``|J_r(p) s_dot_p| / |J_r(parent) s_dot_p|``, at
+    least 1 (1 at the root). The next step from ``p`` grows about as much; option
+    ``growth_exponent`` lowers the weak-direction filter's bound by this ratio to that power."""
+    g = int(tree.parent[p])
+    if g < 0:
+        return 1.0
+    sdot = tree.zdot[p] / S
+    a = float(np.linalg.norm(tree.J_r[g] @ sdot))
+    b = float(np.linalg.norm(tree.J_r[p] @ sdot))
+    return b / a if a > 0.0 and b > a else 1.0
 
 
 @dataclass(frozen=True)
@@ -268,17 +289,32 @@ class ImageSpaceRRT:
         """The self-motion velocity added to extensions from ``st`` (option ``mu_climb``),
         faded out near the goal (so the plan still ends at rest)."""
         o = self.options
-        return faded_climb(self.system, st, self._S, self._z_d, o.mu_climb, o.mu_min)
+        return faded_climb(
+            self.system, st, self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval
+        )
+
+    def _eval(self, q: np.ndarray) -> SystemState:
+        """``system.evaluate``, counted in ``law_evaluations`` (the climb's finite difference)."""
+        self._law_evaluations += 1
+        return self.system.evaluate(q)
 
     def _extend(
-        self, tree: Tree, p: int, z_r: np.ndarray, S: np.ndarray, mode: str = "filter"
+        self,
+        tree: Tree,
+        p: int,
+        z_r: np.ndarray,
+        S: np.ndarray,
+        mode: str = "filter",
+        gain: float = 0.0,
     ) -> Extension:
-        """Extend the tree from node ``p`` towards ``z_r``: the local planner (eq. 3), one
-        integrated step, and the new node when every constraint holds."""
+        """Extend the tree from node ``p`` towards ``z_r``: the local planner (eq. 3) with
+        ``gain`` (0: the option ``gain``), one integrated step, and the new node when every
+        constraint holds."""
         o = self.options
-        zdot = local_plan(tree.z[p], tree.zdot[p], z_r, o.gain, o.beta, o.a_bound)
+        zdot = local_plan(tree.z[p], tree.zdot[p], z_r, gain or o.gain, o.beta, o.a_bound)
         if o.max_joint_rate > 0:
-            zdot = filter_weak(zdot, tree.J_r[p], S, o.max_joint_rate, mode)
+            bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
+            zdot = filter_weak(zdot, tree.J_r[p], S, bound, mode)
         climb = tree.climb[p] if o.mu_climb > 0 else None
         step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S, climb)
         if not step.ok:
@@ -348,7 +384,7 @@ class ImageSpaceRRT:
                 return node, "settling cut by the time budget"
             if should_stop is not None and should_stop():
                 return node, "settling interrupted"
-            ext = self._extend(tree, node, z_d, S)
+            ext = self._extend(tree, node, z_d, S, gain=o.settle_gain)
             if not ext.ok:  # keep the last valid node; the summary reports the final rates
                 return node, f"settling stopped by the {ext.cause.replace('_', ' ')} constraint"
             node = ext.node
@@ -360,6 +396,8 @@ class ImageSpaceRRT:
         if p < 0:
             return True
         theta_dot = tree.J_r[p] @ (tree.zdot[node] / S)
+        if self.options.mu_climb > 0:
+            theta_dot = theta_dot + tree.climb[p][6:]
         rates_ok = all(
             np.linalg.norm(theta_dot[a]) < self.options.settle_joint_velocity for a in arms
         )

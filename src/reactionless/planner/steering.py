@@ -39,13 +39,21 @@ classic singularity-avoidance use of redundancy) whenever ``mu`` comes near ``mu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from reactionless.errors import NumericalError
 from reactionless.servo import EyeInHandSystem, SystemState
 
-__all__ = ["filter_weak", "self_motion", "climb_velocity", "CLIMB_BAND"]
+__all__ = [
+    "filter_weak",
+    "self_motion",
+    "climb_velocity",
+    "smoothstep",
+    "CLIMB_BAND",
+    "CLIMB_PROFILES",
+]
 
 
 def filter_weak(
@@ -91,6 +99,18 @@ def filter_weak(
 CLIMB_BAND = 2.0
 #: Finite-difference step of the climb's gradient along the self-motion [rad].
 CLIMB_EPS = 1e-4
+#: Relative slope of ``mu`` along the self-motion [1/rad] at which the ``"smooth"`` climb reaches
+#: tanh(1) = 76 % of its rate (``d log mu / ds``).
+CLIMB_SLOPE = 0.5
+#: Shapes of the climb (planner option ``climb_profile``).
+CLIMB_PROFILES = ("smooth", "sign")
+
+
+def smoothstep(x: float) -> float:
+    """``6x^5 - 15x^4 + 10x^3`` on ``x`` clipped to [0, 1]: 0 to 1 with zero first and second
+    derivatives at both ends (a C2 ramp)."""
+    x = min(1.0, max(0.0, x))
+    return x * x * x * (10.0 + x * (6.0 * x - 15.0))
 
 
 def self_motion(state: SystemState) -> np.ndarray | None:
@@ -105,31 +125,56 @@ def self_motion(state: SystemState) -> np.ndarray | None:
 
 
 def climb_velocity(
-    system: EyeInHandSystem, state: SystemState, rate: float, mu_min: float
+    system: EyeInHandSystem,
+    state: SystemState,
+    rate: float,
+    mu_min: float,
+    profile: str = "sign",
+    evaluate: Callable[[np.ndarray], SystemState] | None = None,
 ) -> np.ndarray:
     """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that raises the singularity index
     ``mu`` (eq. 9), to add to the reactionless velocity of an extension (option ``mu_climb``).
 
-    Zero above ``CLIMB_BAND * mu_min``; below, the joint-rate norm ramps linearly to ``rate``
-    [rad/s] at ``mu_min``. The direction is the sign of a one-sided finite difference of ``mu``
-    along the self-motion; the base twist keeps the momentum zero (``base_map``), and the base
-    does not rotate because the self-motion lies in the null space of ``I~_bm``.
+    Zero above ``CLIMB_BAND * mu_min``; below, the joint-rate norm ramps up to ``rate`` [rad/s]
+    at ``mu_min``. ``g`` is a one-sided finite difference of ``mu`` along the self-motion. The
+    base twist keeps the momentum zero (``base_map``), and the base does not rotate because the
+    self-motion lies in the null space of ``I~_bm``. ``profile`` (option ``climb_profile``):
+
+    * ``"smooth"``: rate ``rate * min(1, (band - mu) / (band - mu_min)) * tanh(g / (CLIMB_SLOPE
+      mu))``, continuous in the configuration (a kink only where ``mu`` enters the band), so
+      the RK4 step and the plan file's cubic Hermite follow it; at a ridge of ``mu`` along the
+      self-motion (``g = 0``) the climb fades out instead of reversing. Only where the
+      self-motion is one direction (features + 3 = joints - 1; 10 features on the built-in
+      robot): in a larger null space the singular vector ``self_motion`` picks is arbitrary and
+      may jump, so there is no climb.
+    * ``"sign"`` (plans written before it): a linear ramp and the sign of ``g``. At a ridge the
+      sign flips between the stages of one step (chattering): the step then nets no climb while
+      its end rates carry the full climb, and the executed cubic Hermite rotates the base by
+      ~1e-7 rad per step (border-both, issue 10).
+
+    ``evaluate``: how the finite difference evaluates the system (default ``system.evaluate``;
+    the planner passes one that counts law evaluations).
     """
     nv = system.robot.nv
     mu = state.mu
     band = CLIMB_BAND * mu_min
     if rate <= 0.0 or mu_min <= 0.0 or mu >= band:
         return np.zeros(nv)
+    if profile == "smooth" and state.J1.shape[0] + 4 != state.J1.shape[1]:
+        return np.zeros(nv)  # the self-motion is not one direction: no smooth choice of it
     n = self_motion(state)
     if n is None:
         return np.zeros(nv)
     v = state.robot.velocity(n)
     try:
-        mu_eps = system.evaluate(system.robot.integrate(state.robot.q, v, CLIMB_EPS)).mu
+        ev = system.evaluate if evaluate is None else evaluate
+        mu_eps = ev(system.robot.integrate(state.robot.q, v, CLIMB_EPS)).mu
     except NumericalError:
         return np.zeros(nv)
     grad = (mu_eps - mu) / CLIMB_EPS
     if not np.isfinite(grad) or grad == 0.0:
         return np.zeros(nv)
-    w = min(1.0, (band - mu) / (band - mu_min))
-    return (rate * w * np.sign(grad)) * v
+    x = (band - mu) / (band - mu_min)
+    if profile == "smooth":
+        return (rate * min(1.0, x) * math.tanh(grad / (CLIMB_SLOPE * max(mu, 1e-300)))) * v
+    return (rate * min(1.0, x) * np.sign(grad)) * v
