@@ -281,7 +281,7 @@ def generate() -> list[Path]:
     return written
 
 
-def measure(name: str, seeds: range, preset: str | None) -> dict:
+def measure(name: str, seeds: range, preset: str | None, budget: int | None = None) -> dict:
     from dataclasses import replace
 
     from reactionless.planfile import PlanFile
@@ -295,6 +295,8 @@ def measure(name: str, seeds: range, preset: str | None) -> dict:
         opts = PlannerOptions.from_dict(
             {k: v for k, v in sc.data["planner"].items() if k != "preset"}, preset=preset
         )
+    if budget is not None:  # an iteration budget, no wall clock (as campaigns/hard.toml)
+        opts = replace(opts, max_iterations=budget, time_limit=math.inf)
     system = sc.system()
     direct = DirectServo(system, replace(opts)).run(sc.q_init, sc.desired_features)
     runs = []
@@ -302,15 +304,19 @@ def measure(name: str, seeds: range, preset: str | None) -> dict:
         t0 = time.perf_counter()
         res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=seed)
         wall = time.perf_counter() - t0
-        ok = (
-            res.outcome.status == "success"
-            and verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
-        )
+        verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts))
+        ok = res.outcome.status == "success" and verdict.passed
+        drift = [c.value for c in verdict.checks if c.name == "executed_attitude_drift"]
         runs.append(
             {
                 "seed": seed,
                 "verified": bool(ok),
                 "iterations": res.stats.iterations,
+                "law_evaluations": res.stats.law_evaluations,
+                "settle_steps": res.stats.settle_steps,
+                "executed_drift": drift[0] if drift else math.nan,
+                "failed": [c.name for c in verdict.checks if not c.passed],
+                "reason": res.outcome.reason,
                 "nodes": res.stats.nodes,
                 "wall_s": wall,
                 "min_mu": res.stats.min_mu,
@@ -327,7 +333,9 @@ def measure(name: str, seeds: range, preset: str | None) -> dict:
         "verified": len(good),
         "runs": len(runs),
         "median_iterations": statistics.median(r["iterations"] for r in runs),
+        "median_law_evaluations": statistics.median(r["law_evaluations"] for r in runs),
         "median_wall_s": statistics.median(r["wall_s"] for r in runs),
+        "max_drift": max((r["executed_drift"] for r in good), default=math.nan),
         "min_mu": min((r["min_mu"] for r in good), default=math.nan),
         "per_seed": runs,
     }
@@ -343,6 +351,7 @@ def main(argv: list[str] | None = None) -> int:
     m.add_argument("--only", nargs="*", default=None)
     m.add_argument("--preset", default=None)
     m.add_argument("--json", action="store_true")
+    m.add_argument("--budget", type=int, default=None, help="max_iterations, no time limit")
     a = ap.parse_args(argv)
     if a.cmd == "generate":
         for p in generate():
@@ -350,13 +359,16 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     np.seterr(all="ignore")
     for name in a.only or names():
-        row = measure(name, range(a.first_seed, a.first_seed + a.seeds), a.preset)
+        row = measure(name, range(a.first_seed, a.first_seed + a.seeds), a.preset, a.budget)
         if a.json:
             print(json.dumps(row), flush=True)
         else:
             print(
                 f"{name:16s} {row['preset']:8s} verified {row['verified']}/{row['runs']}  "
-                f"median it {row['median_iterations']:.0f}  median t {row['median_wall_s']:.2f} s  "
+                f"median it {row['median_iterations']:.0f}  "
+                f"evals {row['median_law_evaluations']:.0f}  "
+                f"median t {row['median_wall_s']:.2f} s  "
+                f"max drift {row['max_drift']:.2g}  "
                 f"min mu {row['min_mu']:.3g}  direct: {row['direct']}",
                 flush=True,
             )
