@@ -57,8 +57,9 @@ def test_hard_suite_runs_every_hard_scenario_with_its_experiments():
     assert len(ablations) == len(CHANGES)
     removed = set()
     for e in ablations:
-        o = _opts(spec, e)
-        diff = {k for k in o if o[k] != planner[k]} - {"max_iterations"}
+        o = _opts(spec, e, "hard/roll90-one")
+        diff = {k for k in o if o[k] != _opts(spec, "planner", "hard/roll90-one")[k]}
+        diff -= {"max_iterations"}
         assert len(diff) == 1, (e, diff)
         removed |= diff
     assert removed == CHANGES

@@ -38,8 +38,8 @@ def intro(ctx: ReportContext) -> list[str]:
         "`src/reactionless/campaigns/hard.toml` (docs/campaigns.md), one row each in "
         "`runs.csv`; every plan is re-checked by the `verify` logic and one that fails it "
         "counts as a failure. Budgets: 3,000 iterations for the planner (`default` preset), "
-        "1,500 for the `paper` preset and the ablations (seed 0; the ablations on the "
-        "10-feature goals only); no wall-clock limit.",
+        "1,500 for the `paper` preset and the ablations (seed 0; the ablations on six "
+        "10-feature goals); no wall-clock limit.",
     ]
 
 
