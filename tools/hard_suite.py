@@ -226,12 +226,37 @@ preset = "default"          # docs/planner.md, "Presets"
 """
 
 
+#: Suffix of the orientation-set variant of each scenario (same goal, other features).
+ORIENTATION = "-orientation"
+ORIENTATION_FEATURES = '["centroid", "area", "orientation"]'
+FEATURES_10 = """[features]
+count = 10                  # 6: centroid + area per camera; 10: plus one corner per camera
+corner = 0                  # target corner used by the 10-feature vector
+
+"""
+
+
 def scenario_text(name: str) -> str:
-    nature, description, delta = SUITE[name]
+    """The scenario file of ``name``: a key of :data:`SUITE` (the paper's 10 features), or
+    that key plus :data:`ORIENTATION` (each camera ``["centroid", "area", "orientation"]``,
+    8 features, the same desired joint configuration)."""
+    orientation = name.endswith(ORIENTATION)
+    key = name.removesuffix(ORIENTATION)
+    nature, description, delta = SUITE[key]
     base = (ROOT / "src" / "reactionless" / "scenarios" / "symmetric.toml").read_text()
     body = base[base.index("[robot]") : base.index("[desired]")]
-    body = body.replace("count = 6                   # 6:", "count = 10                  # 6:")
-    assert "count = 10" in body
+    old = body[body.index("[features]") : body.index("# One [[cameras]]")]
+    if orientation:
+        description += "; orientation features (centroid, area, alpha per camera)"
+        body = body.replace(old, "")
+        lines = body.split("\n")
+        body = "\n".join(
+            ln + (f"\nfeatures = {ORIENTATION_FEATURES}" if ln.startswith("frame = ") else "")
+            for ln in lines
+        )
+        assert body.count("features = [") == 2, body
+    else:
+        body = body.replace(old, FEATURES_10)
     joints = ", ".join(repr(round(h + d, 12)) for h, d in zip(HOME, delta, strict=True))
     return (
         HEADER.format(name=name, nature=nature, description=description)
@@ -241,17 +266,22 @@ def scenario_text(name: str) -> str:
     )
 
 
+def names() -> list[str]:
+    """Every scenario of the suite: the 10-feature ones, then their orientation variants."""
+    return [*SUITE, *(k + ORIENTATION for k in SUITE)]
+
+
 def generate() -> list[Path]:
     OUT.mkdir(parents=True, exist_ok=True)
     written = []
-    for name in SUITE:
+    for name in names():
         p = OUT / f"{name}.toml"
         p.write_text(scenario_text(name))
         written.append(p)
     return written
 
 
-def measure(name: str, seeds: range, preset: str | None) -> dict:
+def measure(name: str, seeds: range, preset: str | None, budget: int | None = None) -> dict:
     from dataclasses import replace
 
     from reactionless.planfile import PlanFile
@@ -265,6 +295,8 @@ def measure(name: str, seeds: range, preset: str | None) -> dict:
         opts = PlannerOptions.from_dict(
             {k: v for k, v in sc.data["planner"].items() if k != "preset"}, preset=preset
         )
+    if budget is not None:  # an iteration budget, no wall clock (as campaigns/hard.toml)
+        opts = replace(opts, max_iterations=budget, time_limit=math.inf)
     system = sc.system()
     direct = DirectServo(system, replace(opts)).run(sc.q_init, sc.desired_features)
     runs = []
@@ -272,15 +304,19 @@ def measure(name: str, seeds: range, preset: str | None) -> dict:
         t0 = time.perf_counter()
         res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=seed)
         wall = time.perf_counter() - t0
-        ok = (
-            res.outcome.status == "success"
-            and verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
-        )
+        verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts))
+        ok = res.outcome.status == "success" and verdict.passed
+        drift = [c.value for c in verdict.checks if c.name == "executed_attitude_drift"]
         runs.append(
             {
                 "seed": seed,
                 "verified": bool(ok),
                 "iterations": res.stats.iterations,
+                "law_evaluations": res.stats.law_evaluations,
+                "settle_steps": res.stats.settle_steps,
+                "executed_drift": drift[0] if drift else math.nan,
+                "failed": [c.name for c in verdict.checks if not c.passed],
+                "reason": res.outcome.reason,
                 "nodes": res.stats.nodes,
                 "wall_s": wall,
                 "min_mu": res.stats.min_mu,
@@ -297,7 +333,9 @@ def measure(name: str, seeds: range, preset: str | None) -> dict:
         "verified": len(good),
         "runs": len(runs),
         "median_iterations": statistics.median(r["iterations"] for r in runs),
+        "median_law_evaluations": statistics.median(r["law_evaluations"] for r in runs),
         "median_wall_s": statistics.median(r["wall_s"] for r in runs),
+        "max_drift": max((r["executed_drift"] for r in good), default=math.nan),
         "min_mu": min((r["min_mu"] for r in good), default=math.nan),
         "per_seed": runs,
     }
@@ -313,20 +351,24 @@ def main(argv: list[str] | None = None) -> int:
     m.add_argument("--only", nargs="*", default=None)
     m.add_argument("--preset", default=None)
     m.add_argument("--json", action="store_true")
+    m.add_argument("--budget", type=int, default=None, help="max_iterations, no time limit")
     a = ap.parse_args(argv)
     if a.cmd == "generate":
         for p in generate():
             print(f"wrote {p.relative_to(ROOT)}")
         return 0
     np.seterr(all="ignore")
-    for name in a.only or list(SUITE):
-        row = measure(name, range(a.first_seed, a.first_seed + a.seeds), a.preset)
+    for name in a.only or names():
+        row = measure(name, range(a.first_seed, a.first_seed + a.seeds), a.preset, a.budget)
         if a.json:
             print(json.dumps(row), flush=True)
         else:
             print(
                 f"{name:16s} {row['preset']:8s} verified {row['verified']}/{row['runs']}  "
-                f"median it {row['median_iterations']:.0f}  median t {row['median_wall_s']:.2f} s  "
+                f"median it {row['median_iterations']:.0f}  "
+                f"evals {row['median_law_evaluations']:.0f}  "
+                f"median t {row['median_wall_s']:.2f} s  "
+                f"max drift {row['max_drift']:.2g}  "
                 f"min mu {row['min_mu']:.3g}  direct: {row['direct']}",
                 flush=True,
             )

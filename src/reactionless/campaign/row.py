@@ -62,6 +62,7 @@ class RunRow:
     ``campaign/flight.py``). ``options`` are every planner option of the run (``opt_<name>``
     columns); ``profile``
     (not a column) holds the sampled velocity profiles when the run was asked for them.
+    ``law_evaluations``: the planner's count (``PlanStats.law_evaluations``, load-independent).
     """
 
     run_key: str
@@ -78,6 +79,7 @@ class RunRow:
     time: float | None = None
     graph_states: int | None = None
     iterations: int | None = None
+    law_evaluations: int | None = None
     nodes: int | None = None
     nodes_before_settling: int | None = None
     path_nodes: int | None = None
