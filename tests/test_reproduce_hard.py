@@ -66,6 +66,17 @@ def test_hard_suite_runs_every_hard_scenario_with_its_experiments():
     assert EXTRA not in by_exp["planner"][0].tags and EXTRA not in by_exp["paper"][0].tags
 
 
+def test_the_harness_loads_a_row_with_its_files_own_features():
+    """An orientation-set row has 8 features (per-camera lists): the worker loads the file as
+    written; a 6/10 row of a count file still overrides the count."""
+    from reactionless.campaign.worker import _scenario
+
+    sc = _scenario("hard/roll15-one-orientation", 8)
+    assert sc.n_features == 8 and sc.system().feature_names[3] == "cam1.alpha"
+    assert _scenario("symmetric", 10).n_features == 10
+    assert _scenario("symmetric", 6).n_features == 6
+
+
 def _spec_order(spec):
     out = []
     for r in spec.runs:

@@ -52,7 +52,10 @@ def init_local_worker() -> None:
 
 
 def _scenario(source: str, features: int):
-    """The loaded scenario, cached per thread (the robot model holds mutable Pinocchio data)."""
+    """The loaded scenario, cached per thread (the robot model holds mutable Pinocchio data).
+
+    ``features`` overrides the file's count (6 or 10) only where it differs from the file's
+    own features: a file with per-camera lists (8 with the orientation set) loads as written."""
     cache = getattr(_local, "scenarios", None)
     if cache is None:
         cache = _local.scenarios = {}
@@ -62,7 +65,8 @@ def _scenario(source: str, features: int):
 
         if len(cache) >= 8:
             cache.clear()
-        cache[k] = load_scenario(source, features=features)
+        sc = load_scenario(source)
+        cache[k] = sc if sc.n_features == features else load_scenario(source, features=features)
     return cache[k]
 
 
