@@ -239,7 +239,8 @@ def monte_carlo_lines(mc: dict) -> list[str]:
             + " | ".join(cells)
             + f" | {d['occluded_runs']} runs | {d['succeeded']} of {d['flown']} |"
         )
-    lines.append(f"\nFrom `{mc['source']}`.\n")
+    n = max(d["runs"] for d in mc["experiments"])
+    lines.append(f"\nFrom `{mc['source']}` ({n} seeds per loop).\n")
     return lines
 
 
@@ -257,13 +258,13 @@ closed-loop law keep the nominal model. Then
 table (distributions over the flights; final error: the worse camera, measured with the noise).
 
 What it shows: the plan is reactionless for the nominal inertias only. With +-10 % errors the
-true coupling inertia differs and the base turns (the drift column, two to four orders of
-magnitude above the nominal flight's); the initial base rate adds `1e-6 rad/s x` the flight's
-duration. Open loop, the intrinsics errors move the image (a 2 % error of `cx` is 6 px): the
-cameras end where the plan says, which is not where the true cameras see the goal image. Closed
-loop, the law drives the measured image to the planned one, so the final error comes back to
-the noise, at the price of more base drift (the corrections are reactionless for the nominal
-model only).
+true coupling inertia differs and the base turns (the drift column: about four orders of
+magnitude above the nominal flight's 1.2e-8 rad); the initial base rate adds `1e-6 rad/s x` the
+flight's duration (about 1.8e-5 rad). Open loop, the intrinsics errors move the image (a 2 %
+error of `cx` is 6 px): the cameras end where the plan says, which is not where the true
+cameras see the goal image. Closed loop, the law drives the measured image to the planned one,
+so the final error comes back to the noise, at the price of more base drift (the corrections
+are reactionless for the nominal model only).
 """
 
 
