@@ -215,7 +215,10 @@ def test_execute_experiments_merge_their_flight_over_the_top_level_one(tmp_path)
     flights = [dict(r.flight) for r in spec.runs]
     assert all(f["noise"] == 0.5 and f["mass"] == 0.1 and f["plan_seed"] == 0 for f in flights)
     assert [f["closed_loop"] for f in flights] == [False, False, True, True]
-    assert len({r.key for r in spec.runs}) == 4  # the flight is part of the run's key
+    assert len({r.key for r in spec.runs}) == 4
+    # the flight is part of the run's key: a changed [flight] is a new run, not resumed
+    louder = load_spec(write_spec(tmp_path, text.replace("noise = 0.5", "noise = 1.0"), "mc2.toml"))
+    assert not {r.key for r in spec.runs} & {r.key for r in louder.runs}
     assert spec.runs[0].worker_kwargs(False)["flight"] == flights[0]
 
 
