@@ -118,6 +118,25 @@ feature_update = ["measured", "integrated"]
     assert [r.key for r in again.runs] == [r.key for r in spec.runs]
 
 
+def test_max_seeds_keeps_an_experiments_first_seeds_and_the_same_run_keys():
+    data = {
+        "scenarios": ["symmetric"],
+        "features": 6,
+        "seeds": {"start": 0, "count": 6},
+        "experiments": [{"name": "all"}, {"name": "few", "max_seeds": 2}],
+    }
+    spec = parse_spec(data, "spec.toml")
+    assert [r.seed for r in spec.runs if r.experiment == "all"] == list(range(6))
+    assert [r.seed for r in spec.runs if r.experiment == "few"] == [0, 1]
+    # capping changes which runs exist, not their keys: a resumed run keeps its rows
+    uncapped = parse_spec(data | {"experiments": [{"name": "few"}]}, "spec.toml")
+    keys = {r.key for r in uncapped.runs}
+    assert {r.key for r in spec.runs if r.experiment == "few"} <= keys
+    for bad in (0, 1.5, "2"):
+        with pytest.raises(CampaignError, match=r"max_seeds: expected an integer >= 1"):
+            parse_spec(data | {"experiments": [{"name": "x", "max_seeds": bad}]}, "spec.toml")
+
+
 def test_scenario_paths_are_relative_to_the_spec(tmp_path):
     text, _, _ = scenario_text("symmetric")
     (tmp_path / "sub").mkdir()

@@ -209,6 +209,21 @@ def test_table_ii_is_reported_at_the_radius_and_after_settling():
     assert "1510 [1500, 1520]" in line and "/ 0.05, 0.1 |" in line
 
 
+def test_ablations_compare_with_the_table_rows_of_the_same_seeds():
+    """An ablation capped by max_seeds (seeds 0, 1) is set beside Table II's runs of those
+    seeds only, not beside all of Table II's seeds."""
+    from reactionless.reproduce_table2 import SECTIONS
+
+    rows = [_row("table", s, nodes=1000 + 1000 * s) for s in range(4)]  # 1000 ... 4000
+    rows += [_row(exp, s, nodes=500) for exp in ("no_direction", "euler") for s in range(2)]
+    summary = summarize(SECTIONS, Rows(rows, lambda key: None))
+    assert summary["rows"][0]["runs"] == 4
+    (d,) = summary["direction_criterion"]
+    assert d["with"]["runs"] == 2 and d["with"]["nodes_median"] == 1500
+    (e,) = summary["executed"]
+    assert e["rk4"]["runs"] == 2 and e["rk4"]["nodes_median"] == 1500
+
+
 # -- a two-seed reproduction of the fastest row ------------------------------------
 def test_reproduce_two_seeds_fastest_row(tmp_path, capsys):
     out = tmp_path / "res"

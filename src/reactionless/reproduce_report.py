@@ -49,6 +49,12 @@ class Rows:
             and (features is None or r.features == features)
         ]
 
+    def same_seeds(self, experiment: str, like: Sequence[RunRow]) -> list[RunRow]:
+        """``experiment``'s rows of the scenarios, feature counts and seeds of ``like``: a
+        comparison over the seeds both ran (an ablation may have fewer, ``max_seeds``)."""
+        want = {(r.scenario, r.features, r.seed) for r in like}
+        return [r for r in self.of(experiment) if (r.scenario, r.features, r.seed) in want]
+
     def pairs(self, experiment: str) -> list[tuple[str, int]]:
         """The (scenario, features) of an experiment's rows, in order."""
         out: list[tuple[str, int]] = []

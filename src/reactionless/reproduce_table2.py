@@ -35,7 +35,10 @@ def intro(ctx: ReportContext) -> list[str]:
         "(docs/campaigns.md), one row each in `runs.csv`; every run is re-checked by the "
         "`verify` logic and a run that fails verification counts as a failure. Medians over "
         "successful runs, [min, max] in brackets. Feature errors per camera in scaled pixels; "
-        "joint velocities per arm (the arm carrying that camera).",
+        "joint velocities per arm (the arm carrying that camera). The ablations and extras "
+        "(direction criterion, feature update, Euler step, singularity bound, planner versus "
+        "direct) run on at most the first 5 seeds (`max_seeds` in the spec) and are compared "
+        "with the Table II runs of the same seeds.",
     ]
 
 
@@ -126,7 +129,7 @@ def _direction(rows: Rows) -> list[dict[str, Any]]:
     for name, nf in rows.pairs("table"):
         o = rows.of("no_direction", name, nf)
         if o:
-            w = stats(rows.of("table", name, nf))
+            w = stats(rows.same_seeds("table", o))
             out.append({"nature": name, "features": nf, "with": w, "without": stats(o)})
     return out
 
@@ -285,7 +288,7 @@ def _versus(rows: Rows, exp: str, a: str, b: str) -> list[dict[str, Any]]:
                 {
                     "nature": name,
                     "features": nf,
-                    a: stats(rows.of("table", name, nf)),
+                    a: stats(rows.same_seeds("table", other)),
                     b: stats(other),
                 }
             )

@@ -38,6 +38,7 @@ SPEC_KEYS = (
     "scenarios",
     "features",
     "seeds",
+    "max_seeds",
     "options",
     "grid",
     "verify",
@@ -54,6 +55,7 @@ EXPERIMENT_KEYS = (
     "scenarios",
     "features",
     "seeds",
+    "max_seeds",
     "options",
     "grid",
     "kind",
@@ -302,6 +304,11 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
     if "seeds" not in data:
         raise pfail("seeds", "missing key (a list of seeds, or {start = 0, count = N})")
     seeds = _seeds(data["seeds"], pfail)
+    if "max_seeds" in data:  # at most the first N seeds (e.g. an ablation under --seeds 20)
+        cap = data["max_seeds"]
+        if not _is_int(cap) or cap < 1:
+            raise pfail("max_seeds", f"expected an integer >= 1, got {cap!r}")
+        seeds = seeds[:cap]
 
     option_names = tuple(f.name for f in fields(PlannerOptions))
     fixed = data.get("options", {})
