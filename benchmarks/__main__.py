@@ -2,6 +2,7 @@
 
     python -m benchmarks            # full run (see docs/performance.md for its runtime)
     python -m benchmarks --quick    # a smoke run on tiny budgets (used by the tests)
+    python -m benchmarks --peers    # OMPL's control planners beside ours (benchmarks/peers.py)
 
 Everything is measured in one run on one machine; medians of repeats. Speed is never asserted
 in the unit tests: this command reports it, with the targets met or not (issue 13): planner
@@ -484,6 +485,11 @@ def report(res: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if "--peers" in argv:  # OMPL's planners beside ours (benchmarks/peers.py)
+        from benchmarks.peers import main as peers
+
+        return peers([a for a in argv if a != "--peers"])
     ap = argparse.ArgumentParser(
         prog="python -m benchmarks",
         description=__doc__,
@@ -531,8 +537,10 @@ def main(argv: list[str] | None = None) -> int:
     res["runtime_s"] = time.perf_counter() - t0
     md = report(res)
     out = args.out or (None if q else str(ROOT / "docs" / "performance.md"))
-    if out:
-        Path(out).write_text(md)
+    if out:  # the peers section (python -m benchmarks --peers) is kept
+        from benchmarks.peers import keep_section
+
+        Path(out).write_text(keep_section(md, out))
     js = args.json or (None if q else str(ROOT / "benchmarks" / "results.json"))
     if js:
         Path(js).write_text(json.dumps(res, indent=1))

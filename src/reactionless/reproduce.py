@@ -242,6 +242,12 @@ def reproduce(
     worker_s = sum(r.run_time_s or 0.0 for r in done)
     ctx = ReportContext(n_seeds, wall, command, worker_s=worker_s)
     rep.summary, rep.written = write_report(s, done, out, ctx, report, draw=not rep.interrupted)
+    if done:  # OMPL's benchmark logs of the runs (docs/campaigns.md)
+        from reactionless.campaign.export import to_ompl_logs
+
+        rep.written += to_ompl_logs(
+            out / RESULTS, keys=keys, name=spec.name, grid_keys=spec.grid_keys
+        )
     return rep
 
 

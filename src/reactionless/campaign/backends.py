@@ -37,20 +37,42 @@ def single_thread_env() -> Iterator[None]:
                 os.environ[v] = val
 
 
+#: modules a fork server of one-run processes imports once (its children start with them)
+PRELOAD = ("reactionless.campaign.worker", "reactionless.scenario", "reactionless.planner")
+
+
 class LocalProcesses:
-    """Local worker processes (``spawn``: fresh interpreters, one BLAS thread each)."""
+    """Local worker processes (``spawn``: fresh interpreters, one BLAS thread each).
+
+    ``one_run_per_process``: every run gets a new process (``max_tasks_per_child = 1``), forked
+    from a fork server that has imported :data:`PRELOAD` (and ``extra_preload``) once, so that
+    a run starts in a process where no library has drawn a random number yet (OMPL's
+    ``RNG.setSeed`` only takes effect before its first random number)."""
 
     isolate = True  # a dead worker breaks the whole pool: retry suspects alone
 
-    def __init__(self, workers: int):
+    def __init__(
+        self, workers: int, one_run_per_process: bool = False, extra_preload: tuple[str, ...] = ()
+    ):
         self.workers = workers
+        self.one_run = one_run_per_process
+        self.preload = PRELOAD + tuple(extra_preload)
         self.pool: Any = None
-        self.description = f"{workers} local process{'es' if workers != 1 else ''}"
+        self.description = f"{workers} local process{'es' if workers != 1 else ''}" + (
+            " (one run per process)" if one_run_per_process else ""
+        )
 
     def start(self) -> None:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
+        if self.one_run:
+            ctx = multiprocessing.get_context("forkserver")
+            ctx.set_forkserver_preload(list(self.preload))
+            self.pool = ProcessPoolExecutor(
+                self.workers, mp_context=ctx, initializer=init_local_worker, max_tasks_per_child=1
+            )
+            return
         self.pool = ProcessPoolExecutor(
             self.workers,
             mp_context=multiprocessing.get_context("spawn"),
@@ -190,9 +212,16 @@ def default_workers() -> int:
 Backend = LocalProcesses | DaskCluster
 
 
-def make_backend(backend: str, workers: int | None, scheduler: str | None) -> Backend:
+def make_backend(
+    backend: str,
+    workers: int | None,
+    scheduler: str | None,
+    one_run_per_process: bool = False,
+    extra_preload: tuple[str, ...] = (),
+) -> Backend:
     """``scheduler`` (an address) wins; else ``backend`` ``"processes"`` or ``"dask"`` (a
-    LocalCluster of ``workers`` single-threaded processes on 127.0.0.1)."""
+    LocalCluster of ``workers`` single-threaded processes on 127.0.0.1). ``one_run_per_process``
+    (local processes only; see :class:`LocalProcesses`)."""
     if backend not in ("processes", "dask"):
         raise CampaignError(f"backend {backend!r}: expected 'processes' or 'dask'")
     n = workers or default_workers()
@@ -200,4 +229,4 @@ def make_backend(backend: str, workers: int | None, scheduler: str | None) -> Ba
         return DaskCluster(scheduler, n)
     if backend == "dask":
         return DaskCluster(None, n)
-    return LocalProcesses(n)
+    return LocalProcesses(n, one_run_per_process, extra_preload)

@@ -107,7 +107,13 @@ def run_campaign(
     if max_runs is not None and (not _is_int(max_runs) or max_runs < 0):
         raise CampaignError(f"--max-runs {max_runs!r}: expected an integer >= 0")
     stop = should_stop or (lambda: False)
-    be = make_backend(backend, workers, scheduler)
+    peers = any(r.kind == "ompl" for r in spec.runs)
+    if peers:  # one line naming the extra before anything runs; a fresh process per run
+        from reactionless.campaign.ompl_peer import need_ompl
+
+        need_ompl()
+    preload = ("ompl.control", "reactionless.campaign.ompl_peer") if peers else ()
+    be = make_backend(backend, workers, scheduler, peers, preload)
     out = Path(out)
     results = ResultsFile(out, columns(spec.cameras), fresh=fresh)
     by_key = {r.key: r for r in spec.runs}

@@ -46,6 +46,7 @@ SPEC_KEYS = (
     "preset",
     "profiles",
     "flight",
+    "ompl",
     "experiments",
 )
 EXPERIMENT_KEYS = (
@@ -61,11 +62,13 @@ EXPERIMENT_KEYS = (
     "profiles",
     "flight",
     "tags",
+    "ompl",
 )
 SCENARIO_KEYS = ("name", "features")
 #: what a run does: plan with the image-space RRT, servo directly (the baseline), or fly a plan
 #: in MuJoCo under model errors (``campaign/flight.py``)
-KINDS = ("rrt", "direct", "execute")
+#: ... or plan with one of OMPL's control planners on the same problem (``campaign/ompl_peer.py``)
+KINDS = ("rrt", "direct", "execute", "ompl")
 
 
 @dataclass(frozen=True)
@@ -98,10 +101,12 @@ class Run:
     profile: bool = False
     tags: tuple[str, ...] = ()
     flight: tuple[tuple[str, Any], ...] = ()
+    ompl: tuple[tuple[str, Any], ...] = ()
 
     def worker_kwargs(self, verify: bool) -> dict[str, Any]:
         """The keyword arguments of :func:`reactionless.campaign.run_one` for this run."""
-        return {
+        extra = {"ompl": dict(self.ompl)} if self.ompl else {}
+        return extra | {
             "scenario": self.source,
             "features": self.features,
             "seed": self.seed,
@@ -145,6 +150,7 @@ def run_key(
     kind: str = "rrt",
     experiment: str = "",
     flight: tuple[tuple[str, Any], ...] = (),
+    ompl: dict[str, Any] | None = None,
 ) -> str:
     """The stable key of a run: a digest of the scenario name (as the spec writes it), the
     feature count, the seed, every planner option, and the kind and experiment when they are not
@@ -161,6 +167,8 @@ def run_key(
         ident["experiment"] = experiment
     if flight:
         ident["flight"] = dict(flight)
+    if ompl:
+        ident["ompl"] = ompl
     text = json.dumps(ident, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -293,6 +301,7 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
         flight = flight_table(data.get("flight", {}), pfail)
     elif "flight" in data:
         raise pfail("flight", "only an experiment of kind 'execute' flies")
+    ompl = _ompl_settings(kind, data.get("ompl"), pfail, exp)
     profiles = data.get("profiles", False)
     if not isinstance(profiles, bool):
         raise pfail("profiles", f"expected true or false, got {_tname(profiles)}")
@@ -384,7 +393,7 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
             opts = normal(sc.options.to_dict() | preset | over, key)
             group = tuple(zip(grid_keys, combo, strict=True))
             for j, seed in enumerate(seeds):
-                k = run_key(label, sc.n_features, seed, opts, kind, exp, flight)
+                k = run_key(label, sc.n_features, seed, opts, kind, exp, flight, ompl or None)
                 yield (
                     Run(
                         k,
@@ -399,6 +408,7 @@ def _expand(exp: str, data: dict[str, Any], prefix: str, folder: Path, fail):
                         profile=profiles and j == 0,
                         tags=tuple(tags),
                         flight=flight,
+                        ompl=tuple(ompl.items()),
                     ),
                     cams,
                 )
@@ -417,3 +427,14 @@ def _preset_values(name: Any, pfail) -> dict[str, Any]:
     values = PlannerOptions.from_preset(name).to_dict()
     keys = {k for p in PRESETS.values() for k in p}
     return {k: values[k] for k in sorted(keys)} | {"preset": name}
+
+
+def _ompl_settings(kind: str, table: Any, pfail, experiment: str) -> dict[str, Any]:
+    """The validated ``ompl`` table of a ``kind = "ompl"`` experiment ({} for other kinds)."""
+    if kind != "ompl":
+        if table is not None and not experiment:  # experiments may inherit a top-level table
+            raise pfail("ompl", 'only for kind = "ompl"')
+        return {}
+    from reactionless.campaign.ompl_peer import OmplSettings
+
+    return OmplSettings.from_dict({} if table is None else table, pfail).to_dict()

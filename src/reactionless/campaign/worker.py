@@ -85,6 +85,7 @@ def run_one(
     experiment: str = "",
     profile: bool = False,
     flight: dict[str, Any] | None = None,
+    ompl: dict[str, Any] | None = None,
 ) -> RunRow:
     """Do one run and return its row.
 
@@ -96,6 +97,8 @@ def run_one(
     ``verify`` the result is checked by :func:`reactionless.verify.verify_plan` as the plan file
     it would be written as (in memory); ``solved`` means the run succeeded and (with ``verify``)
     passed every check. ``profile`` keeps the sampled profiles (:attr:`RunRow.profile`).
+    ``kind = "ompl"`` plans with one of OMPL's control planners on the same problem, ``ompl``
+    its settings (:mod:`reactionless.campaign.ompl_peer`; the ``[peers]`` extra).
     Never raises for a failed run: an exception becomes a row with status ``error``.
     """
     t0 = time.perf_counter()
@@ -117,18 +120,23 @@ def run_one(
         opts = PlannerOptions.from_dict(sc.options.to_dict() | dict(options))
         full = opts.to_dict()
         flight_pairs = tuple(sorted((flight or {}).items()))
-        key = run_key(label, sc.n_features, seed, full, kind, experiment, flight_pairs)
+        key = run_key(label, sc.n_features, seed, full, kind, experiment, flight_pairs, ompl)
         system = sc.system()
         if kind == "execute":
             from reactionless.campaign.flight import fly_row
 
             return fly_row(sc, opts, seed, dict(flight or {}), key, ident, t0)
-        if kind == "direct":
+        if kind == "ompl":
+            from reactionless.campaign.ompl_peer import OmplSettings, plan_ompl
+
+            settings = OmplSettings.from_dict(ompl or {})
+            result = plan_ompl(system, opts, sc.q_init, sc.desired_features, seed, settings)
+        elif kind == "direct":
             result = DirectServo(system, opts).run(sc.q_init, sc.desired_features)
         elif kind == "rrt":
             result = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=seed)
         else:
-            raise ValueError(f"kind {kind!r}: expected 'rrt', 'direct' or 'execute'")
+            raise ValueError(f"kind {kind!r}: expected 'rrt', 'direct', 'execute' or 'ompl'")
         verdict = _verify(result, sc, opts) if verify else None
         return _row(result, sc, opts, verdict, key, ident, profile, t0)
     except Exception as exc:  # a result, not a crash: the row says what went wrong

@@ -77,6 +77,16 @@ def run(args: argparse.Namespace) -> int:
     written = [Path(out)]
     if any(r.profile for r in spec.runs) and profiles_dir(out).is_dir():
         written.append(profiles_dir(out))  # the stored profiles (figures --campaign)
+    if report.keys:  # OMPL's benchmark log, one per problem (Planner Arena)
+        from reactionless.campaign.export import run_settings, to_ompl_logs
+
+        written += to_ompl_logs(
+            out,
+            keys=report.keys,
+            name=spec.name,
+            grid_keys=spec.grid_keys,
+            settings=run_settings(spec),
+        )
     if args.parquet:
         from reactionless.campaign import to_parquet
 
