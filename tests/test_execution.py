@@ -203,7 +203,7 @@ def test_feedforward_inverse_dynamics_tracks_a_known_trajectory(physical_robot):
 # -- a short flight ---------------------------------------------------------------------------
 def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
     _, plan = short_plan
-    res = execute_plan(plan, ExecutionOptions(engine="mujoco", hold=0.1))
+    res = execute_plan(plan, ExecutionOptions(engine="mujoco", hold=0.5))
     s = res.summary()
     if IN_CI:
         assert s["renderer"] == "mujoco", s["renderer_note"]
@@ -217,12 +217,15 @@ def test_short_mujoco_flight_follows_the_plan(short_plan, tmp_path):
     assert step > 0 and s["tracking_error_max_rad"] < 1e-3
     # features measured from the images follow the plan's: within a pixel along the way (the
     # planned features are interpolated linearly between samples), to a few hundredths of a
-    # pixel once at rest on the last sample (scaled units: the area by 2 sqrt(a_d))
+    # pixel once at rest on the last sample (scaled units: the area by 2 sqrt(a_d)). This
+    # truncated plan ends moving (its last rates are not zero): the robot overshoots the held
+    # end and the PD brings it back (measured: 0.63 px at +0.06 s, 0.04 px at +0.26 s, 0.005 px
+    # from +0.36 s); "at rest" is from +0.3 s
     dev = np.abs(res.measured_features - res.planned_features) * feature_scale(
         res.desired_features, 2
     )
     assert dev.max() < 1.0
-    at_rest = res.camera_time > plan["time"][-1] + 0.02
+    at_rest = res.camera_time > plan["time"][-1] + 0.3
     assert at_rest.sum() >= 2 and dev[at_rest].max() < 0.05
     out = write_execution(tmp_path / "exec.npz", res, plan)
     with np.load(out, allow_pickle=False) as z:
