@@ -220,6 +220,22 @@ CASES: list[Case] = [
         needs_plan=True,
     ),
     Case(
+        "plan-planner-option-null",
+        P,
+        "`meta.planner.min_clearance` = null (an option `verify` reads)",
+        E + "plan.npz: meta.planner.min_clearance: expected a finite number",
+        meta_variant(lambda m: m["planner"].__setitem__("min_clearance", None)),
+        needs_plan=True,
+    ),
+    Case(
+        "plan-collision-check-type",
+        P,
+        '`meta.planner.collision_check` = "yes"',
+        E + "plan.npz: meta.planner.collision_check: expected true or false",
+        meta_variant(lambda m: m["planner"].__setitem__("collision_check", "yes")),
+        needs_plan=True,
+    ),
+    Case(
         "plan-missing-array",
         P,
         "array `joint_velocities` deleted",

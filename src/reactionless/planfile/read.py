@@ -207,9 +207,19 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
     for k in ("planner", "scenario", "stats", "versions"):
         if not isinstance(meta[k], dict):
             raise bad(k, "an object")
-    mu_min = meta["planner"].get("mu_min", 0.0)
-    if not is_num(mu_min):
-        raise bad("planner.mu_min", "a number")
+    planner = meta["planner"]
+    for key in ("mu_min", "mu_climb", "min_clearance"):  # the options verify reads
+        if key in planner and not (is_num(planner[key]) and math.isfinite(planner[key])):
+            raise bad(f"planner.{key}", "a finite number")
+    if "min_clearance" in planner and planner["min_clearance"] < 0:
+        raise bad("planner.min_clearance", "a number >= 0 [m]")
+    if "collision_check" in planner and not isinstance(planner["collision_check"], bool):
+        raise bad("planner.collision_check", "true or false")
+    if planner.get("climb_profile", "sign") not in ("smooth", "sign"):
+        raise bad("planner.climb_profile", '"smooth" or "sign"')
+    clear = meta.get("min_clearance_m")
+    if clear is not None and not is_num(clear):
+        raise bad("min_clearance_m", "a number [m] or null")
     out = meta["outcome"]
     if not isinstance(out, dict) or out.get("status") not in _STATUSES:
         raise bad("outcome", f"an object with status one of {', '.join(_STATUSES)}")
