@@ -344,14 +344,6 @@ def _three_ur5(tmp_path: Path, roll0: float, roll_d: float) -> dict:
     }
 
 
-def _plan_and_verify(sc, seed: int = 0):
-    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=seed)
-    assert res.outcome.status == "success", res.outcome
-    verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, sc.options, sc.data))
-    assert verdict.passed, [c for c in verdict.checks if not c.passed]
-    return res
-
-
 @needs_erd
 def test_three_arm_plan_turns_a_continuous_joint_through_pi_and_verifies(tmp_path):
     data = _three_ur5(tmp_path, np.pi - 0.1, np.pi + 0.1)
