@@ -263,8 +263,9 @@ magnitude above the nominal flight's 1.2e-8 rad); the initial base rate adds `1e
 flight's duration (about 1.8e-5 rad). Open loop, the intrinsics errors move the image (a 2 %
 error of `cx` is 6 px): the cameras end where the plan says, which is not where the true
 cameras see the goal image. Closed loop, the law drives the measured image to the planned one,
-so the final error comes back to the noise, at the price of more base drift (the corrections
-are reactionless for the nominal model only).
+so the worse camera's final error falls from ~6 px to ~1-2 px (the 0.5 px noise, low-passed,
+and the model errors of the law itself), at the price of more base drift (the corrections are
+reactionless for the nominal model only).
 """
 
 
