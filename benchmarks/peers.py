@@ -55,7 +55,7 @@ def load(quick: bool = False, budget: float | None = None):
 def summarize(rows, budget: float = float("inf")) -> list[dict]:
     """Per planner x scenario row: runs, goal radius reached, verified, median time to the
     first solution, median closest distance, median propagation steps / iterations, and the
-    runs that overran the wall-time ``budget`` [s] (ours checks it once per iteration)."""
+    runs that overran the wall-time ``budget`` [s] (ours checks it before every extension)."""
     groups: dict[tuple, list] = {}
     for r in rows:
         groups.setdefault((r.experiment, r.scenario, r.features), []).append(r)
@@ -169,9 +169,9 @@ def section(summary: list[dict], ctx: dict) -> str:
         "reached by any state. *steps*: median iterations (ours) or propagation steps (OMPL). "
         "*over budget*: runs whose time exceeded the budget by more than 10 % (OMPL stops on "
         "time; ours checks "
-        "the clock once per iteration, and a greedy connect chain of the default preset, up to "
-        "500 extensions, or the settling can run past it); *reached within budget*: reached "
-        "runs whose whole time, settling included, stayed within the budget.",
+        "the clock before every extension, connect chains and settling included, so it can "
+        "overrun by one extension and the building of its result); *reached within budget*: "
+        "reached runs whose whole time, settling included, stayed within the budget.",
         "",
         "### Summary",
         "",

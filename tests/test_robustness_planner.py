@@ -167,3 +167,67 @@ def test_budget_is_checked_before_work(sc):
     )
     assert res.outcome.status == "failure" and res.stats.iterations == 0
     assert res.stats.nodes == 1 and not any(res.stats.rejections.values())
+
+
+# -- the budget inside connect chains and settling (issue 13) ------------------------------------
+@pytest.fixture(scope="module")
+def chained(sc):
+    """The symmetric goal with the default preset's greedy connect (chains of up to 500
+    extensions from every new node), no wall-time budget: iterations decide."""
+    return replace(sc.options, connect_steps=500, time_limit=1e6, settle=False)
+
+
+def test_connect_chain_stops_when_the_stop_callback_fires(sc, chained):
+    """``should_stop`` is asked before every extension of a connect chain, not only once per
+    iteration: stopping on the 6th call ends the run after at most 5 extensions (the first
+    iteration's chain alone runs hundreds of steps otherwise)."""
+    calls = {"n": 0}
+
+    def stop() -> bool:
+        calls["n"] += 1
+        return calls["n"] >= 6
+
+    res = ImageSpaceRRT(sc.system(), chained).plan(
+        sc.q_init, sc.desired_features, seed=0, should_stop=stop
+    )
+    assert res.outcome.status == "interrupted", res.outcome
+    assert 1 <= res.stats.iterations <= 5 and calls["n"] == 6  # asked no more after it fired
+    assert res.outcome.reason == f"interrupted after {res.stats.iterations} iterations"
+
+
+def test_connect_chain_honours_the_time_budget(sc, chained, monkeypatch):
+    """A fake clock that advances 10 ms per reading and a 0.1 s budget: the run ends within
+    a few extensions of the budget even though a connect chain is under way (no wall time is
+    measured, so a loaded machine cannot make this fail)."""
+    import types
+
+    import reactionless.planner.rrt as rrt
+
+    now = {"t": 0.0}
+
+    def tick() -> float:
+        now["t"] += 0.01
+        return now["t"]
+
+    monkeypatch.setattr(rrt, "time", types.SimpleNamespace(perf_counter=tick))
+    res = ImageSpaceRRT(sc.system(), replace(chained, time_limit=0.1)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res.outcome.status == "failure", res.outcome
+    assert res.outcome.reason == "time budget exhausted (0.1 s)"
+    assert 1 <= res.stats.iterations <= 10
+
+
+def test_unlimited_budget_checks_change_no_plan(sc, chained):
+    """Checking the budget inside chains changes nothing until it is hit: the same plan, bit
+    for bit, with a stop callback that never fires and with none."""
+    opts = replace(chained, max_iterations=200, settle=True)
+    a = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=3)
+    b = ImageSpaceRRT(sc.system(), opts).plan(
+        sc.q_init, sc.desired_features, seed=3, should_stop=lambda: False
+    )
+    assert a.outcome == b.outcome and a.stats.iterations == b.stats.iterations
+    for k in ("q", "v", "features", "feature_velocities", "mu"):
+        assert np.array_equal(getattr(a.trajectory, k), getattr(b.trajectory, k))
+    for k in a.tree:
+        assert np.array_equal(a.tree[k], b.tree[k])

@@ -128,11 +128,14 @@ class ImageSpaceRRT:
         plan. Never raises for planning failures: the outcome says what happened.
         """
         self._law_evaluations = 0
+        # the budget that connect chains and settling honour too (see _budget_cut)
+        self._deadline, self._should_stop, self._cut = 0.0, should_stop, ""
         # with substeps: each node's substeps (q, v, v_end, mu), kept for the result so that
         # building the trajectory evaluates nothing (it used to replay every edge of the path)
         self._substeps: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]] = {}
         t0 = time.perf_counter()
         o = self.options
+        self._deadline = t0 + o.time_limit
         sys_ = self.system
         robot = sys_.robot
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -205,10 +208,11 @@ class ImageSpaceRRT:
                 )
                 break
             elapsed = time.perf_counter() - t0
-            if elapsed >= o.time_limit:
+            cut = self._budget_cut(elapsed >= o.time_limit)
+            if cut == "time":
                 outcome = Outcome("failure", f"time budget exhausted ({o.time_limit:g} s)")
                 break
-            if should_stop is not None and should_stop():
+            if cut == "stop":
                 outcome = Outcome("interrupted", f"interrupted after {it} iterations")
                 break
             if progress is not None and it % progress_every == 0:
@@ -241,7 +245,7 @@ class ImageSpaceRRT:
                 steps = min(o.connect_steps, o.max_iterations - it)
                 start, d0 = node, d
                 node, d, used = self._connect(tree, start, d0, z_d, S, rej, steps)
-                if d >= o.radius and o.max_joint_rate > 0 and used < steps:
+                if d >= o.radius and o.max_joint_rate > 0 and used < steps and not self._cut:
                     # the filtered chain stalled: the same start with the speed-bounded law
                     node2, d2, used2 = self._connect(
                         tree, start, d0, z_d, S, rej, steps - used, "scale"
@@ -259,9 +263,7 @@ class ImageSpaceRRT:
         if goal_node >= 0:
             last, note = goal_node, ""
             if o.settle:
-                last, note = self._settle(
-                    tree, goal_node, z_d, S, counters, t0 + o.time_limit, should_stop
-                )
+                last, note = self._settle(tree, goal_node, z_d, S, counters)
             return finish(Outcome.goal_reached(it, note), last, it)
         assert outcome is not None
         return finish(outcome, best, it)
@@ -351,6 +353,8 @@ class ImageSpaceRRT:
             # the start node may host one chain per mode; chain nodes one goal extension each
             if not first and limit > 0 and tree.goal_ext[node] >= limit:
                 break
+            if self._budget_cut():
+                break
             first = False
             tree.goal_ext[node] += 1
             used += 1
@@ -371,19 +375,19 @@ class ImageSpaceRRT:
         z_d: np.ndarray,
         S: np.ndarray,
         counters: dict,
-        deadline: float = math.inf,
-        should_stop: Callable[[], bool] | None = None,
     ) -> tuple[int, str]:
-        """Continue the goal-directed law from ``node`` until the robot is at rest (DESIGN §5).
+        """Continue the goal-directed law from ``node`` until the robot is at rest (DESIGN §5),
+        within the plan's budget (:meth:`_budget_cut`, before every step).
         Returns the last node and why settling stopped early ("" when at rest)."""
         o = self.options
         arms = self.system.robot.arm_joints
         for _ in range(o.settle_max_steps):
             if self._at_rest(tree, node, z_d, S, arms):
                 return node, ""
-            if time.perf_counter() >= deadline:
+            cut = self._budget_cut()
+            if cut == "time":
                 return node, "settling cut by the time budget"
-            if should_stop is not None and should_stop():
+            if cut == "stop":
                 return node, "settling interrupted"
             ext = self._extend(tree, node, z_d, S, gain=o.settle_gain)
             if not ext.ok:  # keep the last valid node; the summary reports the final rates
@@ -391,6 +395,21 @@ class ImageSpaceRRT:
             node = ext.node
             counters["settle"] += 1
         return node, "" if self._at_rest(tree, node, z_d, S, arms) else "settling step limit"
+
+    def _budget_cut(self, expired: bool | None = None) -> str:
+        """Whether the plan's budget is spent, checked before every extension of the loop, of
+        a connect chain and of settling: ``"time"`` past the wall-time budget (``time_limit``;
+        ``expired``: the caller's own reading of the clock), ``"stop"`` when ``should_stop()``
+        says so, else ``""``. The first cut sticks (the caller that meets it next reports it;
+        ``should_stop`` is not asked again). Checking changes no result before the cut."""
+        if not self._cut:
+            if expired is None:
+                expired = time.perf_counter() >= self._deadline
+            if expired:
+                self._cut = "time"
+            elif self._should_stop is not None and self._should_stop():
+                self._cut = "stop"
+        return self._cut
 
     def _at_rest(self, tree: Tree, node: int, z_d: np.ndarray, S: np.ndarray, arms) -> bool:
         p = int(tree.parent[node])
