@@ -30,6 +30,7 @@ from reactionless.planfile import PlanFile
 from reactionless.planner.constraints import joint_rate_limits
 from reactionless.planner.extension import law_step
 from reactionless.planner.rrt import faded_climb
+from reactionless.planner.steering import view_velocity
 from reactionless.servo import EyeInHandSystem, reactionless_velocity
 from reactionless.verify_clearance import clearance_checks
 from reactionless.vision import feature_scale
@@ -308,7 +309,9 @@ def _law_consistency(
     reactionless law: ``q[i]`` against the RK4 step of the law from ``q[i-1]`` with the stored
     feature rate, and the stored start and end joint rates against ``J_r s_dot`` at ``q[i-1]``
     and ``q[i]`` (eq. 7), the planner's self-motion climb (option ``mu_climb``, recomputed with
-    the same function) added to the law when the plan used it."""
+    the same function) added to the law when the plan used it, and on the settling rows
+    (from ``settle_from``) the view-keeping self-motion (option ``settle_view_band``; plans
+    written before it have none)."""
     robot = system.robot
     a = plan.arrays
     sdot, jv, jv_end = a["feature_velocities"], a["joint_velocities"], plan.joint_velocities_end()
@@ -316,9 +319,17 @@ def _law_consistency(
     mu_climb, mu_min = float(opts.get("mu_climb", 0.0)), float(opts.get("mu_min", 0.0))
     profile = str(opts.get("climb_profile", "sign"))  # plans written before the option: "sign"
     z_d = scale * a["desired_features"]
+    band = float(opts.get("settle_view_band", 0.0))
+    margin = float(opts.get("image_margin", 0.0))
+    settle_from = int(plan.meta.get("settle_from", Q.shape[0]))
+    settling = False  # whether the row being checked is a settling step
 
     def extra_at(st):
-        return faded_climb(system, st, scale, z_d, mu_climb, mu_min, profile)
+        climb = faded_climb(system, st, scale, z_d, mu_climb, mu_min, profile)
+        view = view_velocity(system, st, band, margin) if settling else None
+        if climb is None or view is None:
+            return view if climb is None else climb
+        return climb + view
 
     def law(st, sd):
         v = reactionless_velocity(st.law.J_r, st.B_r, sd)
@@ -328,6 +339,7 @@ def _law_consistency(
     worst = 0.0
     J_prev = system.evaluate(Q[0], feats[0])
     for i in range(1, Q.shape[0]):
+        settling = i >= settle_from and band > 0.0
         st = system.evaluate(Q[i], feats[i])
         v0 = law(J_prev, sdot[i])
         q_next, _ = law_step(system, Q[i - 1], v0, sdot[i], dt, feats[i - 1], extra_at=extra_at)

@@ -94,6 +94,13 @@ class PlannerOptions:
             ``beta = 1/2`` the settling error shrinks per step by the larger root of
             ``x^2 - (2 - beta (1 + lambda dt)) x + (1 - beta)``: 0.885 at ``lambda dt = 0.1``,
             the fastest possible ``sqrt(1 - beta) = 0.707`` from ``lambda dt = 0.18`` on.
+        settle_view_band: while settling, a target corner closer than ``image_margin`` plus
+            this to its image border [px] is moved back inward by a self-motion that changes
+            neither the features (to first order) nor the base attitude, its distance
+            recovering exponentially (:func:`reactionless.planner.steering.view_velocity`,
+            gain ``VIEW_GAIN``): with 6 features the image
+            rotation is free, and settling could otherwise carry a corner over the border on
+            the last pixels (``edge-of-view``). 0 disables it (settling before it).
         max_joint_rate: bound of the weak-direction filter of the feature velocity
             (:func:`reactionless.planner.steering.filter_weak`) [rad/s]: when the reactionless
             law would need a joint-rate norm above it, the components of the feature velocity
@@ -147,6 +154,7 @@ class PlannerOptions:
     settle_error: float = 0.1
     settle_max_steps: int = 2000
     settle_gain: float = 0.0
+    settle_view_band: float = 2.0
     max_joint_rate: float = 0.0
     growth_exponent: float = 0.0
     connect_steps: int = 0
@@ -246,6 +254,13 @@ class PlannerOptions:
             _num(self.settle_gain) and math.isfinite(self.settle_gain) and self.settle_gain >= 0,
             "settle_gain",
             "expected a finite number >= 0 [1/s] (0: the gain)",
+        )
+        need(
+            _num(self.settle_view_band)
+            and math.isfinite(self.settle_view_band)
+            and self.settle_view_band >= 0,
+            "settle_view_band",
+            "expected a finite number >= 0 [px] (0: off)",
         )
         need(
             _num(self.max_joint_rate)

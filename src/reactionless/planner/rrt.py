@@ -26,7 +26,7 @@ from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
 from reactionless.planner.sampling import FeatureSampler
-from reactionless.planner.steering import climb_velocity, filter_weak, smoothstep
+from reactionless.planner.steering import climb_velocity, filter_weak, smoothstep, view_velocity
 from reactionless.planner.tree import Tree
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
@@ -88,6 +88,13 @@ def rate_growth(tree: Tree, p: int, S: np.ndarray) -> float:
     return b / a if a > 0.0 and b > a else 1.0
 
 
+def _plus(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
+    """``a + b`` where ``None`` is zero (and ``None + None`` is ``None``)."""
+    if a is None or b is None:
+        return b if a is None else a
+    return a + b
+
+
 @dataclass(frozen=True)
 class Progress:
     """Reported to the progress callback every ``progress_every`` iterations."""
@@ -107,6 +114,7 @@ class ImageSpaceRRT:
         self.options = options or PlannerOptions()
         self.constraints = Constraints(system, self.options)
         self._law_evaluations = 0  # of the current plan() call
+        self._view_used = False  # whether the last extension's view-keeping motion acted
 
     def check(self, st: SystemState) -> str | None:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
@@ -132,7 +140,10 @@ class ImageSpaceRRT:
         self._deadline, self._should_stop, self._cut = 0.0, should_stop, ""
         # with substeps: each node's substeps (q, v, v_end, mu), kept for the result so that
         # building the trajectory evaluates nothing (it used to replay every edge of the path)
+        # (and settling steps that moved a corner off the border: _view)
         self._substeps: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]] = {}
+        self._last: tuple[int, SystemState | None] = (-1, None)  # the last node added, its state
+        self._viewed: set[int] = set()  # settling nodes whose step moved a corner off the border
         t0 = time.perf_counter()
         o = self.options
         self._deadline = t0 + o.time_limit
@@ -268,9 +279,8 @@ class ImageSpaceRRT:
         assert outcome is not None
         return finish(outcome, best, it)
 
-    def _step(self, q_p, J_r, B_r, sdot, s_p, climb=None) -> Step:
+    def _step(self, q_p, J_r, B_r, sdot, s_p, climb=None, at=None) -> Step:
         o = self.options
-        at = self._climb if o.mu_climb > 0 else None
         step = integrate_step(
             self.system,
             self.constraints,
@@ -296,6 +306,21 @@ class ImageSpaceRRT:
             self.system, st, self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval
         )
 
+    def _view(self, st: SystemState) -> np.ndarray | None:
+        """The settling's view-keeping self-motion at ``st`` (option ``settle_view_band``;
+        :func:`~reactionless.planner.steering.view_velocity`); sets
+        ``_view_used`` when it acts."""
+        o = self.options
+        v = view_velocity(self.system, st, o.settle_view_band, o.image_margin)
+        if v is not None:
+            self._view_used = True
+        return v
+
+    def _settle_extra(self, st: SystemState) -> np.ndarray | None:
+        """The velocity added to the law at a state of a settling step: climb plus view."""
+        climb = self._climb(st) if self.options.mu_climb > 0 else None
+        return _plus(climb, self._view(st))
+
     def _eval(self, q: np.ndarray) -> SystemState:
         """``system.evaluate``, counted in ``law_evaluations`` (the climb's finite difference)."""
         self._law_evaluations += 1
@@ -309,17 +334,23 @@ class ImageSpaceRRT:
         S: np.ndarray,
         mode: str = "filter",
         gain: float = 0.0,
+        view: SystemState | None = None,
     ) -> Extension:
         """Extend the tree from node ``p`` towards ``z_r``: the local planner (eq. 3) with
         ``gain`` (0: the option ``gain``), one integrated step, and the new node when every
-        constraint holds."""
+        constraint holds. ``view``: the state of node ``p`` when settling keeps the corners off
+        the border (option ``settle_view_band``): its self-motion joins the climb."""
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, gain or o.gain, o.beta, o.a_bound)
         if o.max_joint_rate > 0:
             bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
             zdot = filter_weak(zdot, tree.J_r[p], S, bound, mode)
         climb = tree.climb[p] if o.mu_climb > 0 else None
-        step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S, climb)
+        at = self._climb if o.mu_climb > 0 else None
+        self._view_used = False
+        if view is not None:
+            climb, at = _plus(climb, self._view(view)), self._settle_extra
+        step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S, climb, at)
         if not step.ok:
             return Extension(cause=step.cause)
         q_new, st = step.end.q, step.end.state
@@ -328,8 +359,11 @@ class ImageSpaceRRT:
         z_store = z_meas if o.feature_update == "measured" else z_int
         drift = float(np.linalg.norm(z_int - z_meas))
         node = tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift, self._climb(st))
-        if o.substeps > 1:
+        if o.substeps > 1 or self._view_used:  # the view's rates are in the rows only
             self._substeps[node] = [(r.q, r.v, r.v_end, r.state.mu) for r in step.rows]
+        if self._view_used:
+            self._viewed.add(node)
+        self._last = (node, st)
         return Extension(node)
 
     def _connect(
@@ -381,6 +415,11 @@ class ImageSpaceRRT:
         Returns the last node and why settling stopped early ("" when at rest)."""
         o = self.options
         arms = self.system.robot.arm_joints
+        st = None
+        if o.settle_view_band > 0:  # the state of the goal node, for the view-keeping motion
+            st = self._last[1] if self._last[0] == node else None
+            if st is None:
+                st = self._eval_node(tree, node, S)
         for _ in range(o.settle_max_steps):
             if self._at_rest(tree, node, z_d, S, arms):
                 return node, ""
@@ -389,10 +428,11 @@ class ImageSpaceRRT:
                 return node, "settling cut by the time budget"
             if cut == "stop":
                 return node, "settling interrupted"
-            ext = self._extend(tree, node, z_d, S, gain=o.settle_gain)
+            ext = self._extend(tree, node, z_d, S, gain=o.settle_gain, view=st)
             if not ext.ok:  # keep the last valid node; the summary reports the final rates
                 return node, f"settling stopped by the {ext.cause.replace('_', ' ')} constraint"
             node = ext.node
+            st = self._last[1] if st is not None else None
             counters["settle"] += 1
         return node, "" if self._at_rest(tree, node, z_d, S, arms) else "settling step limit"
 
@@ -411,6 +451,11 @@ class ImageSpaceRRT:
                 self._cut = "stop"
         return self._cut
 
+    def _eval_node(self, tree: Tree, node: int, S: np.ndarray) -> SystemState:
+        """The system evaluated at a tree node (counted in ``law_evaluations``)."""
+        self._law_evaluations += 1
+        return self.system.evaluate(tree.q[node], tree.z[node] / S)
+
     def _at_rest(self, tree: Tree, node: int, z_d: np.ndarray, S: np.ndarray, arms) -> bool:
         p = int(tree.parent[node])
         if p < 0:
@@ -418,6 +463,8 @@ class ImageSpaceRRT:
         theta_dot = tree.J_r[p] @ (tree.zdot[node] / S)
         if self.options.mu_climb > 0:
             theta_dot = theta_dot + tree.climb[p][6:]
+        if node in self._viewed:  # a view-keeping step: its start rates as integrated
+            theta_dot = self._substeps[node][0][1][6:]
         rates_ok = all(
             np.linalg.norm(theta_dot[a]) < self.options.settle_joint_velocity for a in arms
         )
@@ -442,7 +489,7 @@ class ImageSpaceRRT:
             sdot = tree.zdot[i] / S
             steps: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, float | None]]
             climb = tree.climb[p] if self.options.mu_climb > 0 else None
-            if n == 1:
+            if n == 1 and int(i) not in self._viewed:
                 v = reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot)
                 v = v if climb is None else v + climb
                 if self.options.integrator == "euler":
@@ -480,7 +527,7 @@ class ImageSpaceRRT:
         settle = counters["settle"]
         law_evaluations = self._law_evaluations  # before the replay of substeps
         traj = self._trajectory(tree, last, S, settle)
-        self._substeps = {}
+        self._substeps, self._viewed, self._last = {}, set(), (-1, None)
         d = np.linalg.norm(tree.z[: tree.size] - S * s_d, axis=1)
         stats = PlanStats(
             iterations=iterations,

@@ -45,12 +45,15 @@ import numpy as np
 
 from reactionless.errors import NumericalError
 from reactionless.servo import EyeInHandSystem, SystemState
+from reactionless.vision import point_interaction
 
 __all__ = [
     "filter_weak",
     "self_motion",
     "climb_velocity",
     "smoothstep",
+    "view_velocity",
+    "VIEW_GAIN",
     "CLIMB_BAND",
     "CLIMB_PROFILES",
 ]
@@ -178,3 +181,68 @@ def climb_velocity(
     if profile == "smooth":
         return (rate * min(1.0, x) * math.tanh(grad / (CLIMB_SLOPE * max(mu, 1e-300)))) * v
     return (rate * min(1.0, x) * np.sign(grad)) * v
+
+
+#: Gain [1/s] of the view-keeping motion (:func:`view_velocity`): a corner's distance deficit
+#: shrinks by exp(-0.2) = 0.82 per 0.1 s step, faster than the settling itself converges at
+#: the paper's gain (0.96 per step), so the motion is at rest about when the features are; slow
+#: enough (0.01 rad/s for a 1 px deficit on edge-of-view) for RK4 and the plan's cubic Hermite.
+VIEW_GAIN = 2.0
+
+
+def view_velocity(
+    system: EyeInHandSystem,
+    state: SystemState,
+    band: float,
+    margin: float,
+    gain: float = VIEW_GAIN,
+) -> np.ndarray | None:
+    """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that moves target corners away
+    from the image border, added to the law while settling (option ``settle_view_band``).
+
+    With fewer features than the camera poses have degrees of freedom (6 features: centroid and
+    area per camera leave each image's rotation free), the image the settling converges to is
+    fixed only up to that freedom, and a corner can be carried over the border on the last
+    pixels (``edge-of-view``). For every corner ``c`` and image border ``b`` whose distance
+    ``d_cb`` [px] is below ``margin + band`` (``margin``: the option ``image_margin``), with
+    ``D = margin + band - d_cb`` and ``g`` the gradient of ``d_cb`` in the joint rates (the
+    point interaction matrix, pixel rows, times the camera's generalized Jacobian ``J_g``),
+
+        theta_dot = gain * sum_cb D_cb P g_cb / |P g_cb|^2,
+
+    ``P`` the projector onto the null space of ``[J1; I~_bm]``: the motion changes neither the
+    features (to first order) nor the base attitude, and one corner's distance recovers as
+    ``d' = gain * D`` (exponentially to the band's edge; ``gain`` [1/s], :data:`VIEW_GAIN`).
+    Continuous in the configuration (each term is 0 where its corner enters the band). ``None``
+    when no corner is within the band, or the null space cannot move the corner."""
+    limit = margin + band
+    if band <= 0.0 or all(o.inset >= limit for o in state.observations):
+        return None
+    n = state.J1.shape[1]
+    A = np.vstack([state.J1, state.robot.coupling_inertia])
+    _, sig, Vt = np.linalg.svd(A, full_matrices=True)
+    rank = int((sig > sig[0] * 1e-12).sum())
+    N = Vt[rank:]  # orthonormal basis of the null space (rows)
+    if N.shape[0] == 0:
+        return None
+    theta_dot = np.zeros(n)
+    for k, (o, mount) in enumerate(zip(state.observations, system.mounts, strict=True)):
+        if o.inset >= limit:
+            continue
+        cam = mount.camera
+        Pc = o.points_cam
+        L = point_interaction(Pc[:, 0] / Pc[:, 2], Pc[:, 1] / Pc[:, 2], Pc[:, 2])
+        G = (L @ state.robot.generalized_jacobians[k]).reshape(-1, 2, n)  # d(x, y)/d theta
+        hi = (cam.width - 0.5, cam.height - 0.5)
+        for c, (u, v) in enumerate(o.corners_px):
+            for axis, (p, f) in enumerate(((u, cam.fx), (v, cam.fy))):
+                for d, sign in ((p + 0.5, 1.0), (hi[axis] - p, -1.0)):
+                    if d >= limit:
+                        continue
+                    Pg = N.T @ (N @ (sign * f * G[c, axis]))  # projected gradient [px/rad]
+                    g2 = float(Pg @ Pg)
+                    if g2 > 0.0 and math.isfinite(g2):
+                        theta_dot += (gain * (limit - d) / g2) * Pg
+    if not theta_dot.any():
+        return None
+    return state.robot.velocity(theta_dot)
