@@ -228,6 +228,14 @@ CASES: list[Case] = [
         needs_plan=True,
     ),
     Case(
+        "plan-settle-view-band-null",
+        P,
+        "`meta.planner.settle_view_band` = null (verify re-simulates the settling with it)",
+        E + "plan.npz: meta.planner.settle_view_band: expected a finite number",
+        meta_variant(lambda m: m["planner"].__setitem__("settle_view_band", None)),
+        needs_plan=True,
+    ),
+    Case(
         "plan-collision-check-type",
         P,
         '`meta.planner.collision_check` = "yes"',

@@ -5,6 +5,7 @@ that settling used to lose over the border."""
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -13,7 +14,12 @@ import pytest
 from reactionless.planfile import PlanFile
 from reactionless.planner import ImageSpaceRRT
 from reactionless.planner.steering import VIEW_GAIN, view_velocity
-from reactionless.scenario import desired_configuration, load_scenario
+from reactionless.scenario import (
+    desired_configuration,
+    load_scenario,
+    scenario_from_dict,
+    scenario_text,
+)
 from reactionless.verify import verify_plan
 
 
@@ -61,6 +67,24 @@ def test_view_velocity_is_off_outside_the_band(edge, at_goal):
     assert view_velocity(system, system.evaluate(edge.q_init), 2.0, 0.0) is None  # centred
 
 
+def test_view_velocity_leaves_a_feature_corner_alone():
+    """With 10 features and the near-border corner (target 2's corner 2) among them, the
+    null space of ``J1`` cannot move it (the features fix it): no motion, rather than the
+    huge rates a numerically tiny projected gradient would ask for."""
+    text, source, folder = scenario_text("edge-of-view")
+    text = text.replace("count = 6 ", "count = 10 ").replace("corner = 0 ", "corner = 2 ")
+    sc = scenario_from_dict(tomllib.loads(text), source, folder)
+    assert sc.n_features == 10
+    system = sc.system()
+    theta = np.asarray(sc.data["desired"]["joint_positions"], dtype=float)
+    st = system.evaluate(desired_configuration(sc.robot, sc.q_init, theta))
+    o = st.observations[1]
+    # the corner nearest the border is the feature corner (its u is the feature p.x)
+    assert o.inset == pytest.approx(sc.mounts[1].camera.width - 0.5 - o.values[-2], abs=1e-9)
+    assert 1.0 < o.inset < 1.5
+    assert view_velocity(system, st, 2.0, 0.0) is None
+
+
 def _straight(edge, band: float):
     """The goal-directed law from the start (every iteration aims at s_d), then settling."""
     opts = replace(
@@ -90,6 +114,8 @@ def test_settling_keeps_the_corner_inside_on_edge_of_view(edge):
     assert min(insets) > 0.5  # the corner keeps clear of the border while settling
     err = np.linalg.norm((tr.features[-1] - edge.desired_features) * res.feature_scale)
     assert err < opts.settle_error
+    for arm in edge.robot.arm_joints:  # at rest, the view-keeping motion's rates included
+        assert np.linalg.norm(tr.joint_velocities[-1][arm]) < opts.settle_joint_velocity
     verdict = verify_plan(PlanFile.from_result(res, edge.robot, edge.mounts, opts))
     checks = {c.name: c for c in verdict.checks}
     assert checks["integration_consistency"].passed, checks["integration_consistency"]

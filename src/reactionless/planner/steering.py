@@ -188,6 +188,10 @@ def climb_velocity(
 #: the paper's gain (0.96 per step), so the motion is at rest about when the features are; slow
 #: enough (0.01 rad/s for a 1 px deficit on edge-of-view) for RK4 and the plan's cubic Hermite.
 VIEW_GAIN = 2.0
+#: A corner whose distance the self-motion changes by less than this fraction of its full
+#: gradient is left alone (a feature corner, which the null space of ``J1`` cannot move, or
+#: nearly one: the motion would need huge rates).
+VIEW_REACH = 1e-2
 
 
 def view_velocity(
@@ -213,8 +217,9 @@ def view_velocity(
     ``P`` the projector onto the null space of ``[J1; I~_bm]``: the motion changes neither the
     features (to first order) nor the base attitude, and one corner's distance recovers as
     ``d' = gain * D`` (exponentially to the band's edge; ``gain`` [1/s], :data:`VIEW_GAIN`).
-    Continuous in the configuration (each term is 0 where its corner enters the band). ``None``
-    when no corner is within the band, or the null space cannot move the corner."""
+    Continuous in the configuration (each term is 0 where its corner enters the band). A corner
+    with ``|P g| <= VIEW_REACH |g|`` is left alone. ``None`` when no corner is within the band,
+    or the null space cannot move any that is."""
     limit = margin + band
     if band <= 0.0 or all(o.inset >= limit for o in state.observations):
         return None
@@ -239,9 +244,10 @@ def view_velocity(
                 for d, sign in ((p + 0.5, 1.0), (hi[axis] - p, -1.0)):
                     if d >= limit:
                         continue
-                    Pg = N.T @ (N @ (sign * f * G[c, axis]))  # projected gradient [px/rad]
+                    g = sign * f * G[c, axis]
+                    Pg = N.T @ (N @ g)  # projected gradient [px/rad]
                     g2 = float(Pg @ Pg)
-                    if g2 > 0.0 and math.isfinite(g2):
+                    if math.isfinite(g2) and g2 > VIEW_REACH**2 * float(g @ g):
                         theta_dot += (gain * (limit - d) / g2) * Pg
     if not theta_dot.any():
         return None
