@@ -321,7 +321,8 @@ def _law_consistency(
     z_d = scale * a["desired_features"]
     band = float(opts.get("settle_view_band", 0.0))
     margin = float(opts.get("image_margin", 0.0))
-    settle_from = int(plan.meta.get("settle_from", Q.shape[0]))
+    sf = plan.meta.get("settle_from")
+    settle_from = Q.shape[0] if sf is None else int(sf)
     settling = False  # whether the row being checked is a settling step
 
     def extra_at(st):
