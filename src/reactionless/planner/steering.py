@@ -190,7 +190,8 @@ def climb_velocity(
 VIEW_GAIN = 2.0
 #: A corner whose distance the self-motion changes by less than this fraction of its full
 #: gradient is left alone (a feature corner, which the null space of ``J1`` cannot move, or
-#: nearly one: the motion would need huge rates).
+#: nearly one: the motion would need huge rates). Measured: 0.028 for edge-of-view's corner
+#: with 6 features (0.03 rad/s for a 2 px deficit), 3e-17 for a feature corner.
 VIEW_REACH = 1e-2
 
 
