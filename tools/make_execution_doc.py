@@ -171,6 +171,9 @@ def render(results: dict) -> str:
                 f"| {a['status']} |"
             )
     lines.append(FOOTER)
+    dr = results.get("executed_drift")
+    if dr:
+        lines += drift_lines(dr)
     mc = results.get("monte_carlo")
     if mc:
         lines += monte_carlo_lines(mc)
@@ -244,6 +247,97 @@ def monte_carlo_lines(mc: dict) -> list[str]:
     return lines
 
 
+def drift_summary(csv_paths: list[Path]) -> dict:
+    """Per scenario row of executed_drift campaign results files: runs, verified, verify's
+    executed drift [rad] (median, max) and the executed final error [px] (max over runs of the
+    worse camera). Several files (parts of the spec run separately) are read in order; a run
+    key met twice keeps its last row."""
+    import numpy as np
+
+    from reactionless.campaign.store import read_rows
+
+    by_key: dict = {}
+    for path in csv_paths:
+        for r in read_rows(path):
+            if r.kind == "rrt":
+                by_key[r.run_key] = r
+    rows: dict = {}
+    for r in by_key.values():
+        rows.setdefault((r.scenario, r.features), []).append(r)
+    out: dict = {"sources": [p.name for p in csv_paths], "rows": []}
+    for (name, nf), mine in sorted(rows.items()):
+        drift = np.array(
+            [
+                r.executed_attitude_drift_rad
+                for r in mine
+                if r.executed_attitude_drift_rad is not None
+            ]
+        )
+        err = [
+            max(e)
+            for r in mine
+            if (
+                e := [
+                    c.executed_final_feature_error_px
+                    for c in r.cameras
+                    if c.executed_final_feature_error_px is not None
+                ]
+            )
+        ]
+        out["rows"].append(
+            {
+                "scenario": name,
+                "features": int(nf),
+                "runs": len(mine),
+                "verified": sum(bool(r.verified) for r in mine),
+                "failures": sorted(
+                    {f for r in mine for f in (r.verify_failures or "").split(";") if f}
+                ),
+                "drift_median": float(np.median(drift)) if drift.size else None,
+                "drift_max": float(drift.max()) if drift.size else None,
+                "final_error_max": max(err) if err else None,
+            }
+        )
+    return out
+
+
+def drift_lines(dr: dict) -> list[str]:
+    lines = [DRIFT_CAMPAIGN_TEXT]
+    lines.append(
+        "| scenario | features | runs | verified | executed drift [rad]: median / max "
+        "| executed final error, worse camera [px]: max | verify failures |"
+    )
+    lines.append("|---|---:|---:|---:|---:|---:|---|")
+    for d in dr["rows"]:
+        dm = (
+            f"{_e(d['drift_median'])} / {_e(d['drift_max'])}"
+            if d["drift_median"] is not None
+            else "n/a"
+        )
+        fe = f"{d['final_error_max']:.3g}" if d["final_error_max"] is not None else "n/a"
+        lines.append(
+            f"| {d['scenario']} | {d['features']} | {d['runs']} | {d['verified']} | {dm} "
+            f"| {fe} | {', '.join(d['failures']) or 'none'} |"
+        )
+    src = ", ".join(f"`{s}`" for s in dr["sources"])
+    lines.append(f"\nFrom {src}.\n")
+    return lines
+
+
+DRIFT_CAMPAIGN_TEXT = """
+## Executed drift of the shipped scenarios over seeds
+
+`reactionless campaign src/reactionless/campaigns/executed_drift.toml --out drift.csv` plans
+every shipped scenario row over seeds 0-19 with its file's own options (no wall-clock budget)
+and verifies each plan as its file would be: the drift column is `verify`'s re-simulation of the
+file's motion (version 2: the cubic Hermite, the base from momentum conservation; limit
+**1e-9 rad**), the final error `verify`'s executed final feature error (target 0.5 px). Then
+`python tools/make_execution_doc.py --from-results --drift drift.csv` writes this table (several
+CSV files, parts of the spec run separately, may be given). The `hard` suite's rows are in
+docs/hard.md; `collision-plate` (about 7,000 iterations per plan) is not in the spec.
+"""
+
+
 MC_TEXT = """
 ## Robustness of the flight: Monte Carlo over model errors
 
@@ -309,23 +403,37 @@ def main() -> int:
         metavar="CSV",
         help="results of the montecarlo campaign: summarise them into the results and the doc",
     )
+    ap.add_argument(
+        "--drift",
+        type=Path,
+        nargs="+",
+        metavar="CSV",
+        help="results of the executed_drift campaign (or its parts): tabulate them",
+    )
     args = ap.parse_args()
     results_path = args.results
     old = json.loads(results_path.read_text()) if results_path.exists() else {}
     if args.from_results:
         results = old
     else:
-        kept = old if args.flights != list(FLIGHTS) else {"monte_carlo": old.get("monte_carlo")}
+        kept = (
+            old
+            if args.flights != list(FLIGHTS)
+            else {k: old.get(k) for k in ("monte_carlo", "executed_drift")}
+        )
         results = run(args.workers, args.flights, {k: v for k, v in kept.items() if v})
     if args.monte_carlo:
         results["monte_carlo"] = monte_carlo_summary(args.monte_carlo)
-    if not args.from_results or args.monte_carlo:
+    if args.drift:
+        results["executed_drift"] = drift_summary(args.drift)
+    changed = bool(args.monte_carlo or args.drift)
+    if not args.from_results or changed:
         results_path.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     needed = ("kinematic", "open")
     if all(all(k in results.get(f"{n}/{f}", {}) for k in needed) for n, f in ROWS):
         DOC.write_text(render(results))
         print(f"wrote {DOC}")
-    if not args.from_results or args.monte_carlo:
+    if not args.from_results or changed:
         print(f"wrote {results_path}")
     return 0
 
