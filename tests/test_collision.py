@@ -301,7 +301,8 @@ def test_certified_clearance_is_below_the_true_minimum(robot):
             1.0,
             a["joint_velocities_end"],
         )
-        from reactionless.execute import hermite_point, simulate_execution
+        from reactionless.execute import simulate_execution
+        from reactionless.robot.hermite import hermite_point
 
         n = 4096
         taus = np.arange(n + 1) / n

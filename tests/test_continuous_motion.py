@@ -13,10 +13,11 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from reactionless.errors import OptionsError
-from reactionless.execute import hermite_point, simulate_execution
+from reactionless.execute import simulate_execution
 from reactionless.planfile import read_plan, write_plan
 from reactionless.planner import DirectServo, PlannerOptions
 from reactionless.planner.extension import law_step
+from reactionless.robot.hermite import hermite_point
 from reactionless.scenario import load_scenario
 from reactionless.servo import reactionless_velocity
 from reactionless.verify import THRESHOLDS, verify_plan

@@ -7,13 +7,9 @@ Two joint motions between the samples (docs/plan-file.md):
   zero at the start of each interval only, so during the interval the base turns a little.
 * cubic Hermite (version-2 RK4 plans): on ``[t_{i-1}, t_i]`` the joint angles are the cubic
   Hermite through ``theta_{i-1}``, ``theta_i`` with the rates ``joint_velocities[i]`` at the
-  start and ``joint_velocities_end[i]`` at the end, ``tau = (t - t_{i-1}) / dt``::
-
-      theta(t) = h00 theta_{i-1} + h10 dt r0 + h01 theta_i + h11 dt r1
-      h00 = 2 tau^3 - 3 tau^2 + 1, h10 = tau^3 - 2 tau^2 + tau,
-      h01 = -2 tau^3 + 3 tau^2,    h11 = tau^3 - tau^2
-
-  (``theta_dot`` its time derivative), fourth-order consistent with the planner's RK4 nodes.
+  start and ``joint_velocities_end[i]`` at the end (:mod:`reactionless.robot.hermite`, the one
+  implementation, re-exported here as ``hermite_point`` and ``hermite_state``), fourth-order
+  consistent with the planner's RK4 nodes.
 
 The base is not commanded: it follows from momentum conservation, ``v_b(t) = -H_b(q(t))^{-1}
 H_bm(q(t)) theta_dot``, continuously. :func:`simulate_execution` integrates the free-floating
@@ -35,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from reactionless.robot import FreeFloatingRobot
+from reactionless.robot.hermite import hermite_point, hermite_state
 
 __all__ = ["Execution", "simulate_execution", "attitude_angle", "hermite_point", "hermite_state"]
 
@@ -139,26 +136,3 @@ def _magnus(g: pin.SE3, h: float, a: float, b: float, A1: np.ndarray, A2: np.nda
         * pin.exp6(pin.Motion(h * (a * A1 + b * A2)))
         * pin.exp6(pin.Motion(h * (b * A1 + a * A2)))
     )
-
-
-def hermite_point(
-    th0: np.ndarray, th1: np.ndarray, m0: np.ndarray, m1: np.ndarray, dt: float, tau: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Joint angles [rad] and rates [rad/s] of the cubic Hermite at ``tau`` in [0, 1] of an
-    interval of ``dt`` [s]: ends ``th0``, ``th1``, end rates times ``dt`` ``m0``, ``m1``."""
-    theta, rate, _ = hermite_state(th0, th1, m0, m1, dt, tau)
-    return theta, rate
-
-
-def hermite_state(
-    th0: np.ndarray, th1: np.ndarray, m0: np.ndarray, m1: np.ndarray, dt: float, tau: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`hermite_point` and the acceleration [rad/s^2]: the one cubic Hermite of the plan
-    file (module docstring), for verify's re-simulation and the executed reference alike."""
-    t2, t3 = tau * tau, tau * tau * tau
-    theta = (2 * t3 - 3 * t2 + 1) * th0 + (t3 - 2 * t2 + tau) * m0 + (3 * t2 - 2 * t3) * th1
-    theta = theta + (t3 - t2) * m1
-    rate = ((6 * t2 - 6 * tau) * (th0 - th1) + (3 * t2 - 4 * tau + 1) * m0) / dt
-    rate = rate + ((3 * t2 - 2 * tau) * m1) / dt
-    acc = ((12 * tau - 6) * (th0 - th1) + (6 * tau - 4) * m0 + (6 * tau - 2) * m1) / (dt * dt)
-    return theta, rate, acc

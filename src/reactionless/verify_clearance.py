@@ -29,9 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reactionless.execute import hermite_point, simulate_execution
+from reactionless.execute import simulate_execution
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.collision import CollisionModel, speed_coefficients
+from reactionless.robot.hermite import hermite_point
 
 __all__ = ["MotionClearance", "motion_clearance", "MAX_SUBSAMPLES"]
 

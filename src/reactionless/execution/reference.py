@@ -3,7 +3,7 @@ dynamics that turns it into joint torques.
 
 Joint reference (:class:`HermiteReference`): on each interval ``[t_{i-1}, t_i]`` the cubic
 Hermite through ``theta_{i-1} = joint_positions[i-1]`` and ``theta_i = joint_positions[i]``
-with a start rate and an end rate (``execute.hermite_state``, the plan file's one Hermite):
+with a start rate and an end rate (``robot.hermite.hermite_state``, the plan file's one Hermite):
 
 * version-2 cubic-Hermite plans (:meth:`HermiteReference.from_plan`): the plan's own
   representation, the start rate ``joint_velocities[i]`` and the end rate
@@ -33,9 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from reactionless.execute import hermite_state
 from reactionless.planfile import PlanFile
 from reactionless.robot import FreeFloatingRobot
+from reactionless.robot.hermite import hermite_state
 
 __all__ = ["HermiteReference", "FreeFloatingInverseDynamics", "sample_rates"]
 
