@@ -37,6 +37,22 @@ CASES: list[Case] = [
         scenario_edit(("re:^\\[planner\\].*$", '[planner]\nintegrator = "rk45"')),
     ),
     Case(
+        "option-drift-tolerance",
+        O,
+        "`drift_tolerance = -1.0` under `[planner]`",
+        E + "bad.toml: planner.drift_tolerance: expected a finite number >= 0 [rad] (0: off), "
+        "got a number (-1.0)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\ndrift_tolerance = -1.0")),
+    ),
+    Case(
+        "option-settle-gain",
+        O,
+        "`settle_gain = -1.0` under `[planner]`",
+        E + "bad.toml: planner.settle_gain: expected a finite number >= 0 [1/s] (0: the gain), "
+        "got a number (-1.0)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nsettle_gain = -1.0")),
+    ),
+    Case(
         "option-rate-limit",
         O,
         "`joint_velocity_limit = -1.0` under `[planner]`",

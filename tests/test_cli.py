@@ -16,6 +16,8 @@ PLAN_KEYS = {
     "nodes",
     "path_nodes",
     "law_evaluations",
+    "refined_substeps",
+    "estimated_drift_rad",
     "min_clearance_m",
     "wall_time_s",
     "total_base_reaction_rad",

@@ -74,6 +74,8 @@ def plan_summary(
         "path_nodes": len(tr),
         "wall_time_s": result.stats.wall_time_s,
         "law_evaluations": result.stats.law_evaluations,
+        "refined_substeps": result.stats.refined_substeps,
+        "estimated_drift_rad": result.stats.estimated_drift_rad,
         "total_base_reaction_rad": total_base_reaction(ang, dt),
         "final_joint_velocity_norm": per_arm_norms(tr.joint_velocities[-1], arms),
         "final_feature_error_px": per_camera_errors(

@@ -29,8 +29,7 @@ from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_re
 from reactionless.planfile import PlanFile
 from reactionless.planner.constraints import joint_rate_limits
 from reactionless.planner.extension import law_step
-from reactionless.planner.rrt import faded_climb
-from reactionless.planner.steering import view_velocity
+from reactionless.planner.steering import faded_climb, view_velocity
 from reactionless.servo import EyeInHandSystem, reactionless_velocity
 from reactionless.verify_clearance import clearance_checks
 from reactionless.vision import feature_scale

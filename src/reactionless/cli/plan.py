@@ -221,9 +221,18 @@ def print_summary(summary: dict, result, scenario, seed: int, nfeat: int) -> Non
         + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in st.rejections.items()),
         f"min mu on path              {st.min_mu:.4g} (kg m^2)^3",
         f"min clearance on path       {_clearance(summary['min_clearance_m'])}",
+        f"executed drift estimate     {_drift(st)}",
         f"plan file                   wrote {summary['plan_file']}",
     ]
     print("\n".join(lines))
+
+
+def _drift(st) -> str:
+    """The summary's executed-drift estimate and the refinement's substeps (if any)."""
+    if st.estimated_drift_rad is None:
+        return "not estimated"
+    refined = f" (refined to {st.refined_substeps} substeps)" if st.refined_substeps else ""
+    return f"{st.estimated_drift_rad:.3g} rad{refined}"
 
 
 def _clearance(value: float | None) -> str:

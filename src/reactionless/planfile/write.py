@@ -149,7 +149,8 @@ def plan_meta(
             for m, sp in zip(mounts, specs, strict=True)
         ],
         "feature_names": list(result.feature_names),
-        "dt": options.dt / options.substeps,
+        # the sample interval: the drift refinement may have used more substeps than the option
+        "dt": options.dt / (result.stats.refined_substeps or options.substeps),
         "seed": result.seed,
         "planner": options.to_dict(),
         "scenario": scenario or {},

@@ -126,6 +126,16 @@ class PlannerOptions:
             configuration that fades out at a ridge of ``mu``; ``"sign"`` the earlier ramp with
             the sign of the gradient, which chatters at a ridge and makes the executed cubic
             Hermite rotate the base (:func:`reactionless.planner.steering.climb_velocity`).
+        drift_tolerance: error control on the plan's continuous representation [rad]: when the
+            estimated base rotation that executing the found path's cubic Hermite causes
+            (:func:`reactionless.planner.refine.path_drift`) exceeds it, the path is re-integrated
+            from the root with twice the substeps (each edge's held feature rate, every
+            constraint re-checked), doubling up to ``drift_max_substeps``
+            (:mod:`reactionless.planner.refine`). Default 1e-10, a tenth of verify's 1e-9 rad
+            limit for version-2 plans; 0 disables it. Only for ``integrator = "rk4"`` and
+            successful plans.
+        drift_max_substeps: the largest substeps per extension the refinement may use (an
+            integer >= 1; at or below ``substeps`` nothing is refined).
     """
 
     preset: str = "paper"
@@ -160,6 +170,8 @@ class PlannerOptions:
     connect_steps: int = 0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
+    drift_tolerance: float = 1e-10
+    drift_max_substeps: int = 8
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -290,6 +302,18 @@ class PlannerOptions:
             _is_int(self.connect_steps) and self.connect_steps >= 0,
             "connect_steps",
             "expected an integer >= 0",
+        )
+        need(
+            _num(self.drift_tolerance)
+            and math.isfinite(self.drift_tolerance)
+            and self.drift_tolerance >= 0,
+            "drift_tolerance",
+            "expected a finite number >= 0 [rad] (0: off)",
+        )
+        need(
+            _is_int(self.drift_max_substeps) and self.drift_max_substeps >= 1,
+            "drift_max_substeps",
+            "expected an integer >= 1",
         )
 
     @property

@@ -141,12 +141,20 @@ class PlanStats:
             numerical) and iterations without an admissible parent (no_parent).
         root_only: iterations in which the direction criterion left only the root.
         goal_iterations: goal-biased iterations.
-        settle_steps: samples added by the settling phase.
+        settle_steps: samples added by the settling phase (extensions; a refined path's
+            replay may settle on a few more: the trajectory's ``settle_from`` has them).
         best_distance: smallest distance of a node to the goal [scaled px].
         max_feature_drift: largest |integrated - measured| features at a node [scaled px].
         min_mu: smallest singularity index on the returned path.
         law_evaluations: evaluations of the reactionless law (system evaluations: stages and
-            end states of every extension tried, rejected ones included; the root excluded).
+            end states of every extension tried, rejected ones included; the root excluded;
+            the replays of the drift refinement included).
+        refined_substeps: substeps per extension of the returned samples when the drift
+            refinement (option ``drift_tolerance``) replaced the path; 0 when it did not (the
+            samples then have the option ``substeps``).
+        estimated_drift_rad: the estimated executed attitude drift of the returned path
+            [rad] (:func:`reactionless.planner.refine.path_drift`); ``None`` when not estimated
+            (Euler plans, a single sample, the direct servo).
     """
 
     iterations: int
@@ -160,6 +168,8 @@ class PlanStats:
     max_feature_drift: float
     min_mu: float
     law_evaluations: int = 0
+    refined_substeps: int = 0
+    estimated_drift_rad: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         from dataclasses import asdict

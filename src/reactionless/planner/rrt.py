@@ -24,17 +24,15 @@ from reactionless.planner.criteria import ParentSelector
 from reactionless.planner.extension import Extension, Step, integrate_step
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
+from reactionless.planner.refine import path_drift, refine_path, replay_path
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
 from reactionless.planner.sampling import FeatureSampler
-from reactionless.planner.steering import climb_velocity, filter_weak, smoothstep, view_velocity
+from reactionless.planner.steering import faded_climb, filter_weak, view_velocity
 from reactionless.planner.tree import Tree
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
 
 __all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES", "faded_climb", "rate_growth"]
-
-#: The self-motion climb fades out within this distance of the goal [scaled px].
-CLIMB_FADE = 2.0
 
 #: The one list of rejection causes (planner counters, summaries, campaign columns).
 REJECTION_CAUSES = (
@@ -46,32 +44,6 @@ REJECTION_CAUSES = (
     "no_parent",
     "collision",
 )
-
-
-def faded_climb(
-    system: EyeInHandSystem,
-    st: SystemState,
-    S: np.ndarray,
-    z_d: np.ndarray,
-    mu_climb: float,
-    mu_min: float,
-    profile: str = "sign",
-    evaluate: Callable[[np.ndarray], SystemState] | None = None,
-) -> np.ndarray | None:
-    """The self-motion velocity (nv,) added to extensions from ``st`` (option ``mu_climb``),
-    faded out within :data:`CLIMB_FADE` of the goal ``z_d`` [scaled px] (so the plan still ends
-    at rest); ``None`` when the option is off. ``S``: the feature scale; ``mu_climb`` [rad/s],
-    ``mu_min`` and ``profile`` (``climb_profile``) the options. The ``"smooth"`` profile fades
-    with :func:`~reactionless.planner.steering.smoothstep`, the ``"sign"`` one quadratically.
-    ``evaluate``: passed to :func:`~reactionless.planner.steering.climb_velocity`."""
-    if mu_climb <= 0:
-        return None
-    e = float(np.linalg.norm(S * st.features - z_d))
-    if profile == "smooth":
-        rate = mu_climb * smoothstep(e / CLIMB_FADE)
-    else:
-        rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
-    return climb_velocity(system, st, rate, mu_min, profile, evaluate)
 
 
 def rate_growth(tree: Tree, p: int, S: np.ndarray) -> float:
@@ -353,6 +325,11 @@ class ImageSpaceRRT:
         step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S, climb, at)
         if not step.ok:
             return Extension(cause=step.cause)
+        return Extension(self._add(tree, p, zdot, step, S))
+
+    def _add(self, tree: Tree, p: int, zdot: np.ndarray, step: Step, S: np.ndarray) -> int:
+        """Add the node a valid ``step`` from ``p`` with the feature rate ``zdot`` reached."""
+        o = self.options
         q_new, st = step.end.q, step.end.state
         z_meas = S * st.features
         z_int = tree.z[p] + zdot * o.dt
@@ -364,7 +341,7 @@ class ImageSpaceRRT:
         if self._view_used:
             self._viewed.add(node)
         self._last = (node, st)
-        return Extension(node)
+        return node
 
     def _connect(
         self,
@@ -499,14 +476,14 @@ class ImageSpaceRRT:
                     if climb is not None:
                         v_end = v_end + tree.climb[i]
                 steps = [(tree.q[i], v, v_end, None)]
-            else:  # the substeps kept at the extension (the same numbers as a replay)
+            else:  # the substeps kept at the extension (or by the drift refinement's replay)
                 steps = self._substeps[int(i)]
-            for k, (q, v, v_end, mu) in enumerate(steps):
+            for q, v, v_end, mu in steps:
                 qs.append(np.array(q))
                 vs.append(v)
                 ves.append(v_end)
                 zdots.append(tree.zdot[i])
-                mus.append(tree.mu[i] if mu is None or k == n - 1 else mu)
+                mus.append(tree.mu[i] if mu is None else mu)  # a kept last row: the node's mu
         q = np.array(qs)
         N = len(q)
         features = self.system.features_along(q)
@@ -521,13 +498,32 @@ class ImageSpaceRRT:
             v_end=np.array(ves),
         )
 
+    def _refine(self, tree: Tree, last: int, S: np.ndarray, settle: int, traj, estimate):
+        """The drift refinement of a successful path (option ``drift_tolerance``,
+        :func:`reactionless.planner.refine.refine_path`), replaying with this planner's own
+        step (:func:`reactionless.planner.refine.replay_path`)."""
+        path = tree.path_to(last)
+        replay = lambda n: replay_path(self, tree, path, S, settle, n)  # noqa: E731
+        return refine_path(self.options, traj, estimate, self.system.robot, replay)
+
     def _result(
         self, outcome, tree, last, iterations, t0, rej, counters, S, s_d, seed
     ) -> PlanResult:
         settle = counters["settle"]
-        law_evaluations = self._law_evaluations  # before the replay of substeps
         traj = self._trajectory(tree, last, S, settle)
         self._substeps, self._viewed, self._last = {}, set(), (-1, None)
+        refined, estimate = 0, None
+        if self.options.integrator == "rk4" and len(traj) > 1:
+            estimate = path_drift(self.system.robot, traj)
+            if outcome.status == "success":
+                # settle_steps stays the search's (tree nodes); a replay's own settling steps
+                # are in the trajectory's settle_from
+                traj, refined, estimate, _, note = self._refine(
+                    tree, last, S, settle, traj, estimate
+                )
+                if note:
+                    outcome = Outcome(outcome.status, f"{outcome.reason}; {note}")
+        law_evaluations = self._law_evaluations  # the refinement's replays included
         d = np.linalg.norm(tree.z[: tree.size] - S * s_d, axis=1)
         stats = PlanStats(
             iterations=iterations,
@@ -541,6 +537,8 @@ class ImageSpaceRRT:
             max_feature_drift=float(tree.drift[: tree.size].max()),
             min_mu=float(traj.mu.min()),
             law_evaluations=law_evaluations,
+            refined_substeps=refined,
+            estimated_drift_rad=estimate,
         )
         exported = tree.export(release=True)  # the tree's last use
         return PlanResult(

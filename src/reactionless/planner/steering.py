@@ -56,6 +56,8 @@ __all__ = [
     "VIEW_GAIN",
     "CLIMB_BAND",
     "CLIMB_PROFILES",
+    "CLIMB_FADE",
+    "faded_climb",
 ]
 
 
@@ -253,3 +255,33 @@ def view_velocity(
     if not theta_dot.any():
         return None
     return state.robot.velocity(theta_dot)
+
+
+#: The self-motion climb fades out within this distance of the goal [scaled px].
+CLIMB_FADE = 2.0
+
+
+def faded_climb(
+    system: EyeInHandSystem,
+    st: SystemState,
+    S: np.ndarray,
+    z_d: np.ndarray,
+    mu_climb: float,
+    mu_min: float,
+    profile: str = "sign",
+    evaluate: Callable[[np.ndarray], SystemState] | None = None,
+) -> np.ndarray | None:
+    """The self-motion velocity (nv,) added to extensions from ``st`` (option ``mu_climb``),
+    faded out within :data:`CLIMB_FADE` of the goal ``z_d`` [scaled px] (so the plan still ends
+    at rest); ``None`` when the option is off. ``S``: the feature scale; ``mu_climb`` [rad/s],
+    ``mu_min`` and ``profile`` (``climb_profile``) the options. The ``"smooth"`` profile fades
+    with :func:`smoothstep`, the ``"sign"`` one quadratically.
+    ``evaluate``: passed to :func:`climb_velocity`."""
+    if mu_climb <= 0:
+        return None
+    e = float(np.linalg.norm(S * st.features - z_d))
+    if profile == "smooth":
+        rate = mu_climb * smoothstep(e / CLIMB_FADE)
+    else:
+        rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
+    return climb_velocity(system, st, rate, mu_min, profile, evaluate)

@@ -84,16 +84,18 @@ def interval_base_rotations(
     so little that the rotation vectors add)."""
     N = theta.shape[0]
     out = np.zeros((N, 3))
+    if N < 2:
+        return out
     q = np.zeros(robot.nq)
     q[6] = 1.0  # identity base: the base map depends on the joint angles only
-    for i in range(1, N):
-        m0, m1 = dt * rates[i], dt * rates_end[i]
-        if not (np.any(m0) or np.any(m1)):
-            continue
+    m0, m1 = dt * rates[1:], dt * rates_end[1:]
+    moving = np.flatnonzero(np.any(m0 != 0.0, axis=1) | np.any(m1 != 0.0, axis=1))
+    # every interval's Hermite at both nodes at once (the formula is elementwise in the rows)
+    nodes = [hermite_point(theta[:-1], theta[1:], m0, m1, dt, tau) for tau in LOBATTO_NODES]
+    for i in moving:
         w = np.zeros(3)
-        for tau in LOBATTO_NODES:
-            th, td = hermite_point(theta[i - 1], theta[i], m0, m1, dt, tau)
-            q[7:] = th
-            w += (robot.base_map(q) @ td)[3:]
-        out[i] = (dt * 5.0 / 12.0) * w
+        for th, td in nodes:
+            q[7:] = th[i]
+            w += (robot.base_map(q) @ td[i])[3:]
+        out[i + 1] = (dt * 5.0 / 12.0) * w
     return out

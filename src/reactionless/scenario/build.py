@@ -166,7 +166,10 @@ def planner_section(
             PlannerOptions.from_dict({k: v})
         except ReactionlessError as exc:
             msg = one_line(exc)
-            if msg.startswith(f"planner option {k}"):
+            prefix = f"planner option {k} = {v!r}: "  # PlannerOptions' "name = value: what"
+            if msg.startswith(prefix):
+                msg = msg[len(prefix) :]  # "what" may hold ": " itself, e.g. "(0: off)"
+            elif msg.startswith(f"planner option {k}"):
                 msg = msg.rsplit(": ", 1)[-1]
             raise c.fail(key, f"{msg}, got {show(v)}") from exc
         except (TypeError, ValueError, OverflowError) as exc:

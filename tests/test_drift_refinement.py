@@ -1,0 +1,261 @@
+"""Error control on the plan's continuous representation (planner option ``drift_tolerance``,
+planner/refine.py): the estimate of the base rotation the cubic Hermite executes, against
+verify's re-simulation, and the refinement that replays a path with more substeps."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from reactionless.errors import OptionsError
+from reactionless.execute import simulate_execution
+from reactionless.planfile import read_plan, write_plan
+from reactionless.planner import DirectServo, ImageSpaceRRT, PlannerOptions, Step
+from reactionless.planner.refine import path_drift
+from reactionless.robot.hermite import interval_base_rotations
+from reactionless.scenario import load_scenario
+from reactionless.verify import verify_plan
+
+
+@pytest.fixture(scope="module")
+def symmetric():
+    return load_scenario("symmetric")
+
+
+def _executed(verdict) -> float:
+    return next(c.value for c in verdict.checks if c.name == "executed_attitude_drift")
+
+
+def test_interval_estimate_matches_the_resimulated_rotation_of_each_interval(symmetric, tmp_path):
+    """Each interval's Gauss-Lobatto estimate against the Magnus re-simulation of that interval
+    alone (base reset to identity), on a direct-servo RK4 trajectory at gain 2 whose first
+    intervals rotate the base by 1e-15-2e-12 rad (far above the ~1e-17 round-off);
+    and the path estimate against verify's executed drift of the written file."""
+    sc = symmetric
+    opts = replace(sc.options, gain=2.0)
+    res = DirectServo(sc.system(), opts).run(sc.q_init, sc.desired_features)
+    tr, robot = res.trajectory, sc.robot
+    th, r0, r1, dt = tr.joint_positions, tr.joint_velocities, tr.joint_velocities_end, tr.dt
+    d = interval_base_rotations(robot, th, r0, r1, dt)
+    assert np.all(d[0] == 0.0)
+    sims = []
+    for i in range(1, len(tr)):
+        q0 = tr.q[i - 1].copy()
+        q0[:7] = [0, 0, 0, 0, 0, 0, 1]
+        ex = simulate_execution(
+            robot, q0, r0[i - 1 : i + 1], dt, 16, th[i - 1 : i + 1], r1[i - 1 : i + 1]
+        )
+        sims.append(pin.log3(pin.Quaternion(ex.q[-1][3:7]).toRotationMatrix()))
+    sim = np.array(sims)
+    big = np.linalg.norm(sim, axis=1) > 1e-15  # round-off: ~1e-17 per interval
+    assert big.sum() >= 5, np.linalg.norm(sim, axis=1).max()
+    rel = np.linalg.norm(d[1:] - sim, axis=1)[big] / np.linalg.norm(sim, axis=1)[big]
+    assert rel.max() < 1e-3, rel.max()  # measured 2e-5
+    # the path estimate is what verify reports (the largest rotation from the start)
+    path = write_plan(tmp_path / "servo.npz", res, robot, sc.mounts, opts)
+    v = _executed(verify_plan(read_plan(path)))
+    assert path_drift(robot, tr) == pytest.approx(v, rel=1e-2)
+    assert v > 1e-12
+
+
+def test_the_estimate_misses_the_mid_interval_rotation_if_the_nodes_are_moved(symmetric):
+    """The estimate reads the joint motion between the samples: halving every interval's end
+    rate (a Hermite that bends more) changes it, as it changes the executed rotation."""
+    sc = symmetric
+    res = DirectServo(sc.system(), replace(sc.options, gain=2.0)).run(
+        sc.q_init, sc.desired_features
+    )
+    tr = res.trajectory
+    a = interval_base_rotations(
+        sc.robot, tr.joint_positions, tr.joint_velocities, tr.joint_velocities_end, tr.dt
+    )
+    b = interval_base_rotations(
+        sc.robot, tr.joint_positions, tr.joint_velocities, 0.5 * tr.joint_velocities_end, tr.dt
+    )
+    assert np.abs(b).max() > 100 * np.abs(a).max()
+
+
+def test_drift_options_are_checked_and_on_by_default():
+    o = PlannerOptions()
+    assert o.drift_tolerance == 1e-10 and o.drift_max_substeps == 8
+    assert PlannerOptions.from_preset("default").drift_tolerance == 1e-10
+    for bad in (-1e-10, float("inf"), "1e-10"):
+        with pytest.raises(OptionsError, match="drift_tolerance"):
+            PlannerOptions(drift_tolerance=bad)
+    for bad in (0, 2.0, -1):
+        with pytest.raises(OptionsError, match="drift_max_substeps"):
+            PlannerOptions(drift_max_substeps=bad)
+
+
+@pytest.fixture(scope="module")
+def refined(symmetric, tmp_path_factory):
+    """The default preset on the symmetric case (49 iterations, substeps 2, estimated drift
+    ~3e-15 rad) planned with the refinement off, with a tolerance a quarter of that estimate,
+    and with one no number of substeps can meet; each written (the first two verified)."""
+    sc = symmetric
+    d = tmp_path_factory.mktemp("refine")
+    out = {}
+    base = PlannerOptions.from_preset("default", drift_tolerance=0.0)
+    off = ImageSpaceRRT(sc.system(), base).plan(sc.q_init, sc.desired_features, seed=0)
+    e0 = off.stats.estimated_drift_rad
+    for name, tol, top in (("off", 0.0, 8), ("quarter", e0 / 4, 8), ("unmet", 1e-30, 4)):
+        opts = replace(base, drift_tolerance=tol, drift_max_substeps=top)
+        res = (
+            off
+            if name == "off"
+            else ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+        )
+        path = write_plan(d / f"{name}.npz", res, sc.robot, sc.mounts, opts, sc.data)
+        verdict = verify_plan(read_plan(path)) if name != "unmet" else None
+        out[name] = (res, read_plan(path), verdict, tol)
+    return out
+
+
+def test_refinement_replays_the_path_and_brings_the_executed_drift_under_the_tolerance(refined):
+    off, _, v_off, _ = refined["off"]
+    res, plan, v, tol = refined["quarter"]
+    assert off.stats.refined_substeps == 0
+    assert _executed(v_off) > tol  # the original path misses the tolerance ...
+    assert res.stats.refined_substeps == 4  # ... 2 -> 4 substeps meets it
+    assert res.stats.estimated_drift_rad <= tol
+    assert _executed(v) <= tol * 1.01
+    assert _executed(v) == pytest.approx(res.stats.estimated_drift_rad, rel=1e-2)
+    assert v.passed, [c for c in v.checks if not c.passed]
+    # the same tree, the same path, twice the samples; the replay's evaluations are counted
+    assert res.stats.iterations == off.stats.iterations
+    assert len(res.trajectory) - 1 == 2 * (len(off.trajectory) - 1)
+    edges = (len(off.trajectory) - 1) // 2
+    assert res.stats.law_evaluations >= off.stats.law_evaluations + 4 * 4 * edges
+    # the file: uniform samples dt / 4 apart, the new stats recorded
+    assert plan.meta["dt"] == pytest.approx(0.025)
+    assert np.allclose(plan.arrays["time"], np.arange(plan.n_samples) * 0.025, atol=1e-15)
+    assert plan.meta["stats"]["refined_substeps"] == 4
+    assert plan.meta["stats"]["estimated_drift_rad"] == res.stats.estimated_drift_rad
+    assert plan.meta["settle_from"] == len(res.trajectory) - 4 * res.stats.settle_steps
+    assert np.array_equal(res.trajectory.q[0], off.trajectory.q[0])
+    assert np.abs(res.trajectory.q[-1] - off.trajectory.q[-1]).max() < 1e-6
+
+
+def test_an_unmet_tolerance_keeps_the_best_path_and_says_so(refined):
+    off, _, _, _ = refined["off"]
+    res, plan, v, tol = refined["unmet"]
+    assert res.outcome.status == "success" and v is None
+    assert res.stats.refined_substeps == 4  # the largest allowed, the smallest estimate
+    assert res.stats.estimated_drift_rad < off.stats.estimated_drift_rad
+    assert "above drift_tolerance" in res.outcome.reason
+    assert plan.meta["outcome"]["reason"] == res.outcome.reason
+
+
+def test_the_refinement_is_off_at_zero_and_for_euler(symmetric):
+    sc = symmetric
+    opts = PlannerOptions.from_preset("default", integrator="euler", drift_tolerance=1e-30)
+    res = ImageSpaceRRT(sc.system(), replace(opts, max_iterations=3)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res.stats.refined_substeps == 0 and res.stats.estimated_drift_rad is None
+
+
+def test_a_replay_that_breaks_a_constraint_keeps_the_original_path(refined, symmetric, monkeypatch):
+    """When a step of the replay violates a constraint, the plan keeps the path it found (never
+    lost), the tree is left as the search built it, and the outcome's reason says which replay
+    broke which constraint."""
+    sc = symmetric
+    off = refined["off"][0]
+    real = ImageSpaceRRT._step
+
+    def step(self, *args, **kwargs):
+        if self.options.substeps == 4:  # the replay (the search runs at 2)
+            return Step(cause="singularity", evaluations=7)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(ImageSpaceRRT, "_step", step)
+    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30, drift_max_substeps=8)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success"
+    assert "the replay at 4 substeps: broke the singularity constraint" in res.outcome.reason
+    assert res.stats.refined_substeps == 0
+    assert np.array_equal(res.trajectory.q, off.trajectory.q)
+    assert res.stats.law_evaluations == off.stats.law_evaluations  # the stub counted none
+    assert res.stats.nodes == off.stats.nodes
+    assert np.array_equal(res.tree["tree_q"], off.tree["tree_q"])
+
+
+def _not_at_rest_in_replays(monkeypatch, times: int | None):
+    """Make the planner's at-rest test fail ``times`` times (``None``: always) in replays."""
+    real = ImageSpaceRRT._at_rest
+    left = [times]
+
+    def at_rest(self, *args):
+        if self.options.substeps == 4 and (left[0] is None or left[0] > 0):
+            if left[0] is not None:
+                left[0] -= 1
+            return False
+        return real(self, *args)
+
+    monkeypatch.setattr(ImageSpaceRRT, "_at_rest", at_rest)
+
+
+def test_a_replay_settles_on_while_its_end_is_not_at_rest(refined, symmetric, monkeypatch):
+    """The replayed end differs from the original by the integration error, so the replay
+    settles on, closed loop, while it is not at rest (here: told once that it is not)."""
+    sc = symmetric
+    off, _, _, _ = refined["off"]
+    _not_at_rest_in_replays(monkeypatch, 1)
+    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30, drift_max_substeps=4)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    tr = res.trajectory
+    assert res.stats.refined_substeps == 4
+    assert res.stats.settle_steps == off.stats.settle_steps  # the search's, as before
+    assert len(tr) - 1 == 2 * (len(off.trajectory) - 1) + 4  # one more settling step
+    assert tr.settle_from == len(tr) - 4 * (off.stats.settle_steps + 1)
+    assert res.stats.nodes == off.stats.nodes  # the replay's branch is not kept in the tree
+
+
+def test_a_replay_that_cannot_settle_keeps_the_original_path(refined, symmetric, monkeypatch):
+    sc = symmetric
+    off, _, _, _ = refined["off"]
+    _not_at_rest_in_replays(monkeypatch, None)
+    opts = PlannerOptions.from_preset(
+        "default",
+        drift_tolerance=1e-30,
+        drift_max_substeps=4,
+        settle_max_steps=off.stats.settle_steps + 2,
+    )
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success"
+    assert "the replay at 4 substeps: settling step limit" in res.outcome.reason
+    assert res.stats.refined_substeps == 0
+    assert np.array_equal(res.trajectory.q, off.trajectory.q)
+
+
+def test_a_stop_asked_for_during_a_replay_keeps_the_found_path(refined, symmetric):
+    """``should_stop`` is asked by the replays too: a stop asked for after the search (here:
+    on the first call past those the unrefined search makes) keeps the found path."""
+    sc = symmetric
+    off = refined["off"][0]
+    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30)
+    calls = [0]
+
+    def count():
+        calls[0] += 1
+        return False
+
+    ImageSpaceRRT(sc.system(), replace(opts, drift_tolerance=0.0)).plan(
+        sc.q_init, sc.desired_features, seed=0, should_stop=count
+    )
+    search_calls, seen = calls[0], [0]
+
+    def stop_after_search():
+        seen[0] += 1
+        return seen[0] > search_calls
+
+    res = ImageSpaceRRT(sc.system(), opts).plan(
+        sc.q_init, sc.desired_features, seed=0, should_stop=stop_after_search
+    )
+    assert res.outcome.status == "success"
+    assert "the replay at 4 substeps: interrupted" in res.outcome.reason
+    assert res.stats.refined_substeps == 0
+    assert np.array_equal(res.trajectory.q, off.trajectory.q)
