@@ -259,3 +259,38 @@ def test_a_stop_asked_for_during_a_replay_keeps_the_found_path(refined, symmetri
     assert "the replay at 4 substeps: interrupted" in res.outcome.reason
     assert res.stats.refined_substeps == 0
     assert np.array_equal(res.trajectory.q, off.trajectory.q)
+
+
+def test_a_replay_keeps_the_settlings_view_motion_and_verifies():
+    """On ``edge-of-view`` settling moves target 2's corner off the border with a self-motion
+    (option ``settle_view_band``); the replay adds it on the settling edges as settling does,
+    so the refined plan still keeps the corner inside, ends at rest and verifies (verify
+    re-simulates the view motion on the settling rows)."""
+    import math
+
+    from reactionless.planfile import PlanFile
+
+    edge = load_scenario("edge-of-view", features=6)
+    base = replace(
+        edge.options, goal_bias_period=1, time_limit=math.inf, max_iterations=400
+    )  # the goal-directed law from the start, then settling (tests/test_settle_view.py)
+    assert base.settle_view_band > 0 and base.substeps == 1
+    opts = replace(base, drift_tolerance=1e-30, drift_max_substeps=2)
+    system = edge.system()
+    off = ImageSpaceRRT(system, replace(base, drift_tolerance=0.0)).plan(
+        edge.q_init, edge.desired_features, seed=0
+    )
+    res = ImageSpaceRRT(system, opts).plan(edge.q_init, edge.desired_features, seed=0)
+    assert off.success and res.success, res.outcome
+    assert res.stats.refined_substeps == 2
+    assert res.stats.estimated_drift_rad < off.stats.estimated_drift_rad
+    tr = res.trajectory
+    insets = [system.evaluate(q).observations[1].inset for q in tr.q[tr.settle_from - 1 :]]
+    assert min(insets) > 0.5
+    verdict = verify_plan(PlanFile.from_result(res, edge.robot, edge.mounts, opts))
+    checks = {c.name: c for c in verdict.checks}
+    assert checks["integration_consistency"].passed, checks["integration_consistency"]
+    assert verdict.passed, [c for c in verdict.checks if not c.passed]
+    assert checks["executed_attitude_drift"].value == pytest.approx(
+        res.stats.estimated_drift_rad, rel=1e-2
+    )
