@@ -80,8 +80,8 @@ def test_the_estimate_misses_the_mid_interval_rotation_if_the_nodes_are_moved(sy
 
 def test_drift_options_are_checked_and_on_by_default():
     o = PlannerOptions()
-    assert o.drift_tolerance == 1e-10 and o.drift_max_substeps == 8
-    assert PlannerOptions.from_preset("default").drift_tolerance == 1e-10
+    assert o.drift_tolerance == 5e-10 and o.drift_max_substeps == 8
+    assert PlannerOptions.from_preset("default").drift_tolerance == 5e-10
     for bad in (-1e-10, float("inf"), "1e-10"):
         with pytest.raises(OptionsError, match="drift_tolerance"):
             PlannerOptions(drift_tolerance=bad)

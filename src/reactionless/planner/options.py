@@ -131,8 +131,8 @@ class PlannerOptions:
             (:func:`reactionless.planner.refine.path_drift`) exceeds it, the path is re-integrated
             from the root with twice the substeps (each edge's held feature rate, every
             constraint re-checked), doubling up to ``drift_max_substeps``
-            (:mod:`reactionless.planner.refine`). Default 1e-10, a tenth of verify's 1e-9 rad
-            limit for version-2 plans; 0 disables it. Only for ``integrator = "rk4"`` and
+            (:mod:`reactionless.planner.refine`). Default 5e-10, half verify's 1e-9 rad limit
+            for version-2 plans (the estimate agrees with verify to ~1e-4 relative); 0 disables it. Only for ``integrator = "rk4"`` and
             successful plans.
         drift_max_substeps: the largest substeps per extension the refinement may use (an
             integer >= 1; at or below ``substeps`` nothing is refined).
@@ -170,7 +170,7 @@ class PlannerOptions:
     connect_steps: int = 0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
-    drift_tolerance: float = 1e-10
+    drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
 
     def __post_init__(self) -> None:
