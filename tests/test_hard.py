@@ -13,7 +13,9 @@ from reactionless.errors import OptionsError, ScenarioError
 from reactionless.planfile import PlanFile
 from reactionless.planner import ImageSpaceRRT, PlannerOptions
 from reactionless.planner.options import PRESETS
+from reactionless.planner.rrt import mu_drop
 from reactionless.planner.steering import CLIMB_BAND, climb_velocity, filter_weak, self_motion
+from reactionless.planner.tree import Tree
 from reactionless.scenario import builtin_scenarios, load_scenario, scenario_from_dict
 from reactionless.verify import verify_plan
 from reactionless.vision import feature_scale
@@ -186,6 +188,36 @@ def test_climb_crosses_the_last_pixels_along_mu_min():
     assert res0.outcome.status == "failure"
 
 
+def test_mu_drop_is_the_share_of_the_margin_lost_by_the_last_step():
+    tree = Tree(2, 1, 1)
+    z, J, B = np.zeros(2), np.zeros((1, 2)), np.zeros((1, 1))
+    for parent, mu in ((-1, 3e5), (0, 2e5), (1, 2.5e5), (1, 1e5)):
+        tree.add(parent, z, z, np.zeros(1), J, B, mu)
+    assert mu_drop(tree, 0, 1e5) == 0.0  # the root
+    assert mu_drop(tree, 1, 1e5) == pytest.approx(1.0)  # lost 1e5 of the 1e5 left
+    assert mu_drop(tree, 2, 1e5) == 0.0  # mu rose
+    assert mu_drop(tree, 3, 1e5) == np.inf  # at the bound
+
+
+def test_mu_drop_limit_slows_the_chain_where_mu_falls_so_the_climb_can_act():
+    """border-right: a goal-directed chain moves target 2 towards the border at ~130 px/s with
+    0.03-0.1 rad/s of joint rate while mu falls 2.75e5 -> 1.05e5 in six steps, faster than the
+    climb (which acts below 2 mu_min) can raise it: every chain stops at the wall 27-32 px away
+    and 3,000 iterations end there. Slowing the next step by the share of the margin the last
+    one lost lets the climb turn the arms along the self-motion: 169-173 iterations (seeds
+    0-2). (Not in the default preset: random-joints then cannot settle, docs/planner.md.)"""
+    sc = load_scenario("hard/border-right")
+    system = sc.system()
+    opts = replace(sc.options, max_iterations=600, mu_drop_limit=0.03)
+    res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success", res.outcome.reason
+    assert verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
+    res0 = ImageSpaceRRT(system, replace(opts, mu_drop_limit=0.0)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res0.outcome.status == "failure" and res0.stats.best_distance > 10.0
+
+
 # -- the executed motion of hard plans: growth bound, settling gain, counted evaluations ---------
 @pytest.fixture(scope="module")
 def roll15():
@@ -218,6 +250,47 @@ def test_settle_gain_shortens_the_settling(roll15):
     res0 = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res0.outcome.status == "success"
     assert res.stats.settle_steps < 0.6 * res0.stats.settle_steps  # measured 22 vs 50
+
+
+def test_settle_brake_brings_a_weak_last_error_to_rest():
+    """depth-recede reaches the radius in 134 iterations with mu = 1.9e5; the error left
+    (0.09 px at settling's 10th step) lies along the weak directions, which the filter closes
+    at its 0.1 rad/s bound: the arms keep moving and mu falls to mu_min 0.023 px from the goal
+    (``unsettled``). Braking there brings the robot to rest within ``settle_error``."""
+    sc = load_scenario("hard/depth-recede")
+    system = sc.system()
+    opts = replace(sc.options, max_iterations=600)
+    assert opts.settle_brake
+    res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success", res.outcome.reason
+    assert res.stats.best_distance < opts.settle_error
+    assert verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
+    off = replace(opts, settle_brake=False)
+    res0 = ImageSpaceRRT(system, off).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res0.outcome.status == "unsettled" and "singularity" in res0.outcome.reason
+
+
+def test_settle_brake_leaves_a_converging_settle_alone(roll15):
+    """roll15-one's last error converges at the law's own rate (the next step needs less than
+    the filter's bound): the brake does not act, the plan ends where the law converges, far
+    inside ``settle_error``."""
+    sc, res, verdict = roll15
+    assert sc.options.settle_brake and verdict.passed
+    e = feature_scale(sc.desired_features, len(sc.mounts)) * (
+        res.trajectory.features[-1] - sc.desired_features
+    )
+    assert float(np.linalg.norm(e)) < 0.1 * sc.options.settle_error
+
+
+def test_settle_brake_waits_until_the_faded_climb_is_at_rest():
+    """roll15-both settles at mu = 1.45e5, inside the climb's band: 0.095 px from the goal the
+    faded climb still moves the arms at 2e-4 rad/s, twice the at-rest rate, and does not brake.
+    Braking there held the error and the climb and ended at the 2,000-step limit; the brake
+    waits until the climb is below half the at-rest rate (38 settling steps)."""
+    sc = load_scenario("hard/roll15-both")
+    res = ImageSpaceRRT(sc.system(), sc.options).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success", res.outcome.reason
+    assert res.stats.settle_steps < 100
 
 
 def test_law_evaluations_count_the_climbs_finite_differences():

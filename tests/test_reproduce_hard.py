@@ -23,6 +23,8 @@ CHANGES = {
     "climb_profile",
     "growth_exponent",
     "settle_gain",
+    "settle_brake",
+    "mu_drop_limit",
     "gain",
 }
 
@@ -57,8 +59,9 @@ def test_hard_suite_runs_every_hard_scenario_with_its_experiments():
     assert len(ablations) == len(CHANGES)
     removed = set()
     for e in ablations:
-        o = _opts(spec, e, "hard/roll90-one")
-        diff = {k for k in o if o[k] != _opts(spec, "planner", "hard/roll90-one")[k]}
+        sc = by_exp[e][0].scenario  # each ablation runs on the goals where its change acts
+        o = _opts(spec, e, sc)
+        diff = {k for k in o if o[k] != _opts(spec, "planner", sc)[k]}
         diff -= {"max_iterations"}
         assert len(diff) == 1, (e, diff)
         removed |= diff

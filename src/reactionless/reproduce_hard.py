@@ -23,6 +23,8 @@ ABLATIONS = (
     ("sign_climb", 'sign climb (`climb_profile = "sign"`)'),
     ("no_growth", "no growth bound (`growth_exponent = 0`)"),
     ("no_settle_gain", "settling at the gain (`settle_gain = 0`)"),
+    ("no_brake", "no settling brake (`settle_brake = false`)"),
+    ("drop_limit", "added: mu-drop slowdown (`mu_drop_limit = 0.03`)"),
     ("paper_gain", "paper gain (`gain = 0.4`)"),
     ("paper", "`paper` preset"),
 )

@@ -27,6 +27,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "climb_profile": "smooth",
         "growth_exponent": 0.5,
         "settle_gain": 2.0,
+        "settle_brake": True,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
 }
@@ -101,6 +102,15 @@ class PlannerOptions:
             gain ``VIEW_GAIN``): with 6 features the image
             rotation is free, and settling could otherwise carry a corner over the border on
             the last pixels (``edge-of-view``). 0 disables it (settling before it).
+        settle_brake: while settling, once the error is below ``settle_error`` and the law's
+            next step towards ``s_d`` needs joint rates above the weak-direction filter's bound
+            (the error left lies along the map's weak directions, which the filter closes only
+            at the bound's rate, moving the arms at that rate towards ``mu_min``), aim eq. 3 at
+            the node's own features instead: the feature rate decays by ``1 - beta`` per step
+            and the robot comes to rest within ``settle_error`` of the goal (depth-recede:
+            0.087 px, instead of settling stopped at ``mu_min`` 0.023 px away). It waits until
+            the faded climb moves every arm at less than half ``settle_joint_velocity`` (the
+            climb does not brake). Needs ``max_joint_rate > 0``; false: the paper.
         max_joint_rate: bound of the weak-direction filter of the feature velocity
             (:func:`reactionless.planner.steering.filter_weak`) [rad/s]: when the reactionless
             law would need a joint-rate norm above it, the components of the feature velocity
@@ -113,6 +123,14 @@ class PlannerOptions:
             with 10 features: 0.10 -> 0.22 rad/s in 0.1 s, every step); the plan file's cubic
             Hermite follows such a profile only to ~4e-11 rad of base rotation per sample, which
             adds up to the 1e-9 rad limit of verify over a 90 deg roll. 0 disables it.
+        mu_drop_limit: where the step that made the parent lost more than this share of its
+            margin above ``mu_min`` (:func:`reactionless.planner.rrt.mu_drop`), the filter's
+            bound is multiplied by ``mu_drop_limit / drop``: the chain slows where ``mu`` falls
+            fast, so that the self-motion climb (``mu_climb``) acts before the wall
+            (border-right: ``mu`` fell 2.75e5 -> 1.05e5 in six steps and every chain stopped
+            there). Needs ``max_joint_rate > 0``; 0 disables it (both presets: at 0.03 it
+            solves border-right but random-joints then reaches the radius at mu = 1.15e5 and
+            cannot settle; docs/planner.md).
         connect_steps: after every new node, continue goal-directed extensions from it towards
             ``s_d`` (the local planner of eq. 3 with ``s_r = s_d``) for at most this many steps,
             while each step brings the tree closer to the goal (RRT-Connect's greedy "connect";
@@ -132,8 +150,8 @@ class PlannerOptions:
             from the root with twice the substeps (each edge's held feature rate, every
             constraint re-checked), doubling up to ``drift_max_substeps``
             (:mod:`reactionless.planner.refine`). Default 5e-10, half verify's 1e-9 rad limit
-            for version-2 plans (the estimate agrees with verify to ~1e-4 relative); 0 disables it. Only for ``integrator = "rk4"`` and
-            successful plans.
+            for version-2 plans (the estimate agrees with verify to ~1e-4 relative); 0 disables
+            it. Only for ``integrator = "rk4"`` and successful plans.
         drift_max_substeps: the largest substeps per extension the refinement may use (an
             integer >= 1; at or below ``substeps`` nothing is refined).
     """
@@ -165,9 +183,11 @@ class PlannerOptions:
     settle_max_steps: int = 2000
     settle_gain: float = 0.0
     settle_view_band: float = 2.0
+    settle_brake: bool = False
     max_joint_rate: float = 0.0
     growth_exponent: float = 0.0
     connect_steps: int = 0
+    mu_drop_limit: float = 0.0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
     drift_tolerance: float = 5e-10
@@ -267,6 +287,7 @@ class PlannerOptions:
             "settle_gain",
             "expected a finite number >= 0 [1/s] (0: the gain)",
         )
+        need(isinstance(self.settle_brake, bool), "settle_brake", "expected true/false")
         need(
             _num(self.settle_view_band)
             and math.isfinite(self.settle_view_band)
@@ -286,6 +307,13 @@ class PlannerOptions:
             and math.isfinite(self.growth_exponent)
             and self.growth_exponent >= 0,
             "growth_exponent",
+            "expected a finite number >= 0",
+        )
+        need(
+            _num(self.mu_drop_limit)
+            and math.isfinite(self.mu_drop_limit)
+            and self.mu_drop_limit >= 0,
+            "mu_drop_limit",
             "expected a finite number >= 0",
         )
         need(

@@ -28,7 +28,7 @@ from reactionless.planner.refine import path_drift, refine_path, replay_path
 from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
 from reactionless.planner.sampling import FeatureSampler
 from reactionless.planner.steering import faded_climb, filter_weak, view_velocity
-from reactionless.planner.tree import Tree
+from reactionless.planner.tree import Tree, mu_drop, rate_growth
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
 
@@ -44,20 +44,6 @@ REJECTION_CAUSES = (
     "no_parent",
     "collision",
 )
-
-
-def rate_growth(tree: Tree, p: int, S: np.ndarray) -> float:
-    """How much the joint-rate norm of the reactionless law grew along the step that made node
-    ``p`` (its feature rate held, eq. 7): ``|J_r(p) s_dot_p| / |J_r(parent) s_dot_p|``, at
-    least 1 (1 at the root). The next step from ``p`` grows about as much; option
-    ``growth_exponent`` lowers the weak-direction filter's bound by this ratio to that power."""
-    g = int(tree.parent[p])
-    if g < 0:
-        return 1.0
-    sdot = tree.zdot[p] / S
-    a = float(np.linalg.norm(tree.J_r[g] @ sdot))
-    b = float(np.linalg.norm(tree.J_r[p] @ sdot))
-    return b / a if a > 0.0 and b > a else 1.0
 
 
 def _plus(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
@@ -315,8 +301,7 @@ class ImageSpaceRRT:
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, gain or o.gain, o.beta, o.a_bound)
         if o.max_joint_rate > 0:
-            bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
-            zdot = filter_weak(zdot, tree.J_r[p], S, bound, mode)
+            zdot = filter_weak(zdot, tree.J_r[p], S, self._rate_bound(tree, p, S), mode)
         climb = tree.climb[p] if o.mu_climb > 0 else None
         at = self._climb if o.mu_climb > 0 else None
         self._view_used = False
@@ -342,6 +327,31 @@ class ImageSpaceRRT:
             self._viewed.add(node)
         self._last = (node, st)
         return node
+
+    def _rate_bound(self, tree: Tree, p: int, S: np.ndarray) -> float:
+        """The weak-direction filter's bound for extensions from node ``p`` [rad/s]: option
+        ``max_joint_rate`` lowered by the parent step's rate growth (``growth_exponent``), and
+        by ``limit / drop`` where the parent step lost a share ``drop`` of ``mu``'s margin above
+        ``mu_min`` larger than ``limit`` (:func:`mu_drop`, option ``mu_drop_limit``)."""
+        o = self.options
+        bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
+        if o.mu_drop_limit > 0:
+            drop = mu_drop(tree, p, o.mu_min)
+            if drop > o.mu_drop_limit:  # the parent step's joint rate, scaled to the limit
+                g = int(tree.parent[p])
+                rate = float(np.linalg.norm(tree.J_r[g] @ (tree.zdot[p] / S)))
+                bound = min(bound, rate * o.mu_drop_limit / drop)
+        return bound
+
+    def _goal_is_weak(self, tree: Tree, p: int, z_d: np.ndarray, S: np.ndarray) -> bool:
+        """Whether settling's next step from ``p`` to ``z_d`` (eq. 3, ``settle_gain``) needs joint
+        rates above the filter's bound: the error left is weak (option ``settle_brake``)."""
+        o = self.options
+        if o.max_joint_rate <= 0:
+            return False
+        zdot = local_plan(tree.z[p], tree.zdot[p], z_d, o.settle_gain or o.gain, o.beta, o.a_bound)
+        rate = float(np.linalg.norm(tree.J_r[p] @ (zdot / S)))
+        return rate > self._rate_bound(tree, p, S)
 
     def _connect(
         self,
@@ -397,6 +407,7 @@ class ImageSpaceRRT:
             st = self._last[1] if self._last[0] == node else None
             if st is None:
                 st = self._eval_node(tree, node, S)
+        brake = False  # option settle_brake: once on, the rest of the settling brakes
         for _ in range(o.settle_max_steps):
             if self._at_rest(tree, node, z_d, S, arms):
                 return node, ""
@@ -405,7 +416,13 @@ class ImageSpaceRRT:
                 return node, "settling cut by the time budget"
             if cut == "stop":
                 return node, "settling interrupted"
-            ext = self._extend(tree, node, z_d, S, gain=o.settle_gain, view=st)
+            if o.settle_brake and not brake:
+                near = float(np.linalg.norm(tree.z[node] - z_d)) < o.settle_error
+                brake = near and self._climb_at_rest(tree, node, arms)
+                brake = brake and self._goal_is_weak(tree, node, z_d, S)
+            # braking: eq. 3 towards the node's own features, the feature rate decays by 1 - beta
+            target = tree.z[node] if brake else z_d
+            ext = self._extend(tree, node, target, S, gain=o.settle_gain, view=st)
             if not ext.ok:  # keep the last valid node; the summary reports the final rates
                 return node, f"settling stopped by the {ext.cause.replace('_', ' ')} constraint"
             node = ext.node
@@ -432,6 +449,13 @@ class ImageSpaceRRT:
         """The system evaluated at a tree node (counted in ``law_evaluations``)."""
         self._law_evaluations += 1
         return self.system.evaluate(tree.q[node], tree.z[node] / S)
+    def _climb_at_rest(self, tree: Tree, node: int, arms) -> bool:
+        """Whether the (faded) climb from ``node`` moves every arm below half the at-rest rate:
+        only there can braking end at rest (the climb does not brake)."""
+        if self.options.mu_climb <= 0:
+            return True
+        c = tree.climb[node][6:]
+        return all(np.linalg.norm(c[a]) < 0.5 * self.options.settle_joint_velocity for a in arms)
 
     def _at_rest(self, tree: Tree, node: int, z_d: np.ndarray, S: np.ndarray, arms) -> bool:
         p = int(tree.parent[node])

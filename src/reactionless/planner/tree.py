@@ -12,9 +12,11 @@ fixed blocks of ``BLOCK`` nodes, so growing never copies it and the slack is at 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["Tree", "BLOCK"]
+__all__ = ["Tree", "BLOCK", "mu_drop", "rate_growth"]
 
 #: Nodes per payload block.
 BLOCK = 4096
@@ -177,3 +179,31 @@ class Tree:
             out["tree_parent"] = out["tree_parent"].copy()
             out["tree_features"] = out["tree_features"].copy()
         return out
+
+
+def rate_growth(tree: Tree, p: int, S: np.ndarray) -> float:
+    """How much the joint-rate norm of the reactionless law grew along the step that made node
+    ``p`` (its feature rate held, eq. 7): ``|J_r(p) s_dot_p| / |J_r(parent) s_dot_p|``, at
+    least 1 (1 at the root). The next step from ``p`` grows about as much; option
+    ``growth_exponent`` lowers the weak-direction filter's bound by this ratio to that power."""
+    g = int(tree.parent[p])
+    if g < 0:
+        return 1.0
+    sdot = tree.zdot[p] / S
+    a = float(np.linalg.norm(tree.J_r[g] @ sdot))
+    b = float(np.linalg.norm(tree.J_r[p] @ sdot))
+    return b / a if a > 0.0 and b > a else 1.0
+
+
+def mu_drop(tree: Tree, p: int, mu_min: float) -> float:
+    """The share of its margin above ``mu_min`` that node ``p``'s ``mu`` lost along the step that
+    made it: ``(mu(parent) - mu(p)) / (mu(p) - mu_min)``, 0 where ``mu`` rose (and at the root).
+    Option ``mu_drop_limit`` slows the next step where this is large."""
+    g = int(tree.parent[p])
+    if g < 0:
+        return 0.0
+    drop = float(tree.mu[g] - tree.mu[p])
+    margin = float(tree.mu[p]) - mu_min
+    if drop <= 0.0:
+        return 0.0
+    return drop / margin if margin > 0.0 else math.inf
