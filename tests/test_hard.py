@@ -235,10 +235,13 @@ def test_growth_bound_keeps_a_roll_far_inside_the_executed_drift_limit(roll15):
     """With 10 features a roll's joint rates grow 0.10 -> 0.22 rad/s within every step (the
     feature rate is held while the weak directions turn); the cubic Hermite then rotates the
     base by up to 4e-11 rad per sample: 7.8e-10 rad over roll15-one, 1.1e-9 (over verify's
-    1e-9) over roll90-one. Lowering the filter's bound by the parent step's growth halves it."""
+    1e-9) over roll90-one. Lowering the filter's bound by the parent step's growth halves it.
+    The run without it has the drift refinement off (``drift_tolerance = 0``), which would
+    otherwise replay its path with finer substeps and hide the difference."""
     sc, res, verdict = roll15
     assert verdict.passed and _drift(verdict) < 5e-10
-    opts = replace(sc.options, growth_exponent=0.0)
+    assert res.stats.refined_substeps == 0  # the growth bound, not the refinement, keeps it low
+    opts = replace(sc.options, growth_exponent=0.0, drift_tolerance=0.0)
     res0 = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert _drift(verify_plan(PlanFile.from_result(res0, sc.robot, sc.mounts, opts))) > 5e-10
 
