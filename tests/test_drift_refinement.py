@@ -294,3 +294,44 @@ def test_a_replay_keeps_the_settlings_view_motion_and_verifies():
     assert checks["executed_attitude_drift"].value == pytest.approx(
         res.stats.estimated_drift_rad, rel=1e-2
     )
+
+
+def test_an_extension_whose_hermite_turns_the_base_too_much_is_rejected(symmetric):
+    """Planner option ``max_edge_rotation``: an extension whose cubic Hermite rotates the base by
+    more than the bound is rejected (cause ``drift``); 0 turns the check off. The bound is set
+    just under and just over the rotation of one extension measured by the same estimate."""
+    from reactionless.planner.constraints import Constraints
+    from reactionless.planner.extension import integrate_step
+
+    sc = symmetric
+    system = sc.system()
+    opts = sc.options
+    constraints = Constraints(system, opts)
+    st = system.evaluate(sc.q_init)
+    sdot = 2.0 * (sc.desired_features - st.features)  # a large first step: its Hermite turns
+    args = (system, constraints, sc.q_init, st.law.J_r, st.B_r, sdot, opts.dt, 1, st.features)
+    free = integrate_step(*args)
+    assert free.ok
+    row = free.rows[0]
+    theta = np.stack((sc.q_init[7:], row.q[7:]))
+    rates = np.stack((row.v[6:], row.v[6:]))
+    ends = np.stack((row.v_end[6:], row.v_end[6:]))
+    turn = float(np.linalg.norm(interval_base_rotations(sc.robot, theta, rates, ends, opts.dt)[1]))
+    assert turn > 1e-16  # measured ~1e-13: well above round-off
+    assert integrate_step(*args, max_rotation=0.5 * turn).cause == "drift"
+    assert integrate_step(*args, max_rotation=2.0 * turn).ok
+    assert integrate_step(*args, max_rotation=0.0).ok
+    # the planner passes its option down: a bound below every edge rejects them all
+    tight = replace(opts, max_edge_rotation=1e-30, max_iterations=20)
+    res = ImageSpaceRRT(system, tight).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.stats.rejections["drift"] > 0
+    res = ImageSpaceRRT(system, replace(tight, max_edge_rotation=0.0)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res.stats.rejections["drift"] == 0
+
+
+@pytest.mark.parametrize("bad", [-1e-7, float("inf"), float("nan"), "1e-7"])
+def test_max_edge_rotation_must_be_a_finite_number_at_least_zero(bad):
+    with pytest.raises(OptionsError, match="max_edge_rotation"):
+        PlannerOptions(max_edge_rotation=bad)

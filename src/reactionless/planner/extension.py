@@ -44,6 +44,7 @@ import numpy as np
 
 from reactionless.errors import ConfigurationError, NumericalError
 from reactionless.planner.constraints import Constraints
+from reactionless.robot.hermite import interval_base_rotations
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 
 __all__ = [
@@ -198,6 +199,7 @@ def integrate_step(
     extra: np.ndarray | None = None,
     extra_at: Callable[[SystemState], np.ndarray | None] | None = None,
     integrator: str = "rk4",
+    max_rotation: float = 0.0,
 ) -> Step:
     """Integrate ``dt`` [s] from ``q_p`` holding the raw feature rate ``sdot``.
 
@@ -209,7 +211,9 @@ def integrate_step(
     (each substep against the previous one), so that they stay continuous along the motion.
     ``extra`` (nv,) is a velocity added to the first part (the planner's self-motion,
     ``planner/steering.py``) and ``extra_at(state)`` the one added to each later part,
-    evaluated at its start.
+    evaluated at its start. ``max_rotation`` [rad] (> 0, ``"rk4"`` only): a substep whose cubic
+    Hermite rotates the base by more than this is rejected with cause ``drift`` (planner option
+    ``max_edge_rotation``).
     """
     h = dt / substeps
     q = q_p
@@ -258,5 +262,13 @@ def integrate_step(
                 v_end = v_end + add
         if not constraints.rates_ok(v_end[6:]):
             return Step(cause="joint_rate", evaluations=evals)
+        if max_rotation > 0 and integrator != "euler":
+            q_start = rows[-1].q if rows else q_p
+            theta = np.stack((q_start[7:], q[7:]))
+            rates = np.stack((v[6:], v[6:]))
+            rates_end = np.stack((v_end[6:], v_end[6:]))
+            d = interval_base_rotations(system.robot, theta, rates, rates_end, h)[1]
+            if float(np.linalg.norm(d)) > max_rotation:
+                return Step(cause="drift", evaluations=evals)
         rows.append(Substep(q, v, st, v_end))
     return Step(tuple(rows), evaluations=evals)

@@ -154,6 +154,14 @@ class PlannerOptions:
             it. Only for ``integrator = "rk4"`` and successful plans.
         drift_max_substeps: the largest substeps per extension the refinement may use (an
             integer >= 1; at or below ``substeps`` nothing is refined).
+        max_edge_rotation: an extension (each of its substeps) whose cubic Hermite, the plan's
+            motion between its two samples, rotates the base by more than this [rad]
+            (:func:`reactionless.robot.hermite.interval_base_rotations`, two momentum maps) is
+            rejected with cause ``drift``: it is no faithful sample of the continuous motion,
+            and a finer integration may find what it steps over (near-singularity seed 16:
+            one edge at 1.07 rad/s rotated the base 7.9e-5 rad, and the refinement's replay
+            of its path broke the singularity bound). Default 1e-7 (the plans of the shipped
+            scenarios have edges below 1e-8); 0 disables it. Only for ``integrator = "rk4"``.
     """
 
     preset: str = "paper"
@@ -192,6 +200,7 @@ class PlannerOptions:
     climb_profile: ClimbProfile = "smooth"
     drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
+    max_edge_rotation: float = 1e-7
 
     def __post_init__(self) -> None:
         def need(cond: bool, name: str, what: str) -> None:
@@ -342,6 +351,13 @@ class PlannerOptions:
             _is_int(self.drift_max_substeps) and self.drift_max_substeps >= 1,
             "drift_max_substeps",
             "expected an integer >= 1",
+        )
+        need(
+            _num(self.max_edge_rotation)
+            and math.isfinite(self.max_edge_rotation)
+            and self.max_edge_rotation >= 0,
+            "max_edge_rotation",
+            "expected a finite number >= 0 (0: off)",
         )
 
     @property

@@ -2,13 +2,37 @@
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["Outcome", "PlanStats", "Trajectory", "PlanResult", "Violation", "STATUSES"]
+__all__ = [
+    "Outcome",
+    "PlanStats",
+    "Trajectory",
+    "PlanResult",
+    "Violation",
+    "STATUSES",
+    "REJECTION_CAUSES",
+    "start_only_result",
+]
+
+#: The one list of rejection causes (planner counters, summaries, campaign columns); ``drift``:
+#: an extension whose cubic Hermite rotates the base more than ``max_edge_rotation``.
+REJECTION_CAUSES = (
+    "joint_limit",
+    "singularity",
+    "field_of_view",
+    "numerical",
+    "joint_rate",
+    "no_parent",
+    "collision",
+    "drift",
+)
 
 Status = Literal["success", "unsettled", "failure", "interrupted"]
 #: Every outcome status (docs/plan-file.md): ``success`` (goal radius reached and, with
@@ -196,3 +220,35 @@ class PlanResult:
     @property
     def success(self) -> bool:
         return self.outcome.success
+
+
+def start_only_result(system, q_init, s_d, S, outcome: Outcome, t0: float, seed) -> PlanResult:
+    """The result of a plan that stops at the start (a start that breaks a constraint): one
+    sample at rest, no features, zero counters; ``t0`` the ``time.perf_counter()`` at start."""
+    robot = system.robot
+    q = np.asarray(q_init, dtype=float).reshape(1, -1)
+    m = system.m
+    traj = Trajectory(
+        np.zeros(1),
+        q,
+        np.zeros((1, robot.nv)),
+        np.full((1, m), np.nan),
+        np.zeros((1, m)),
+        np.zeros(1),
+        1,
+    )
+    stats = PlanStats(
+        0,
+        0,
+        time.perf_counter() - t0,
+        dict.fromkeys(REJECTION_CAUSES, 0),
+        0,
+        0,
+        0,
+        math.inf,
+        0.0,
+        0.0,
+    )
+    return PlanResult(
+        outcome, traj, stats, np.asarray(s_d, float), system.feature_names, S, seed, {}
+    )

@@ -25,7 +25,14 @@ from reactionless.planner.extension import Extension, Step, integrate_step
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.refine import path_drift, refine_path, replay_path
-from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory
+from reactionless.planner.result import (
+    REJECTION_CAUSES,
+    Outcome,
+    PlanResult,
+    PlanStats,
+    Trajectory,
+    start_only_result,
+)
 from reactionless.planner.sampling import FeatureSampler
 from reactionless.planner.steering import faded_climb, filter_weak, view_velocity
 from reactionless.planner.tree import Tree, mu_drop, rate_growth
@@ -33,17 +40,6 @@ from reactionless.servo import EyeInHandSystem, SystemState, reactionless_veloci
 from reactionless.vision import feature_scale
 
 __all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES", "faded_climb", "rate_growth"]
-
-#: The one list of rejection causes (planner counters, summaries, campaign columns).
-REJECTION_CAUSES = (
-    "joint_limit",
-    "singularity",
-    "field_of_view",
-    "numerical",
-    "joint_rate",
-    "no_parent",
-    "collision",
-)
 
 
 def _plus(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
@@ -134,7 +130,9 @@ class ImageSpaceRRT:
             reason = f"invalid start: {self.constraints.describe(st0, bad)}" if bad else ""
         if root_state is None or reason:
             if root_state is None:
-                return self._trivial(q_init, s_d, S, Outcome("failure", reason), t0, seed_value)
+                return start_only_result(
+                    self.system, q_init, s_d, S, Outcome("failure", reason), t0, seed_value
+                )
             tree.add(
                 -1, S * st0.features, np.zeros(sys_.m), st0.robot.q, st0.law.J_r, st0.B_r, st0.mu
             )
@@ -252,6 +250,7 @@ class ImageSpaceRRT:
             climb,
             at,
             integrator=o.integrator,
+            max_rotation=o.max_edge_rotation,
         )
         self._law_evaluations += step.evaluations
         return step
@@ -449,6 +448,7 @@ class ImageSpaceRRT:
         """The system evaluated at a tree node (counted in ``law_evaluations``)."""
         self._law_evaluations += 1
         return self.system.evaluate(tree.q[node], tree.z[node] / S)
+
     def _climb_at_rest(self, tree: Tree, node: int, arms) -> bool:
         """Whether the (faded) climb from ``node`` moves every arm below half the at-rest rate:
         only there can braking end at rest (the climb does not brake)."""
@@ -567,33 +567,4 @@ class ImageSpaceRRT:
         exported = tree.export(release=True)  # the tree's last use
         return PlanResult(
             outcome, traj, stats, s_d.copy(), self.system.feature_names, S, seed, exported
-        )
-
-    def _trivial(self, q_init, s_d, S, outcome, t0, seed) -> PlanResult:
-        robot = self.system.robot
-        q = np.asarray(q_init, dtype=float).reshape(1, -1)
-        m = self.system.m
-        traj = Trajectory(
-            np.zeros(1),
-            q,
-            np.zeros((1, robot.nv)),
-            np.full((1, m), np.nan),
-            np.zeros((1, m)),
-            np.zeros(1),
-            1,
-        )
-        stats = PlanStats(
-            0,
-            0,
-            time.perf_counter() - t0,
-            dict.fromkeys(REJECTION_CAUSES, 0),
-            0,
-            0,
-            0,
-            math.inf,
-            0.0,
-            0.0,
-        )
-        return PlanResult(
-            outcome, traj, stats, np.asarray(s_d, float), self.system.feature_names, S, seed, {}
         )
