@@ -250,8 +250,8 @@ def monte_carlo_lines(mc: dict) -> list[str]:
 def drift_summary(csv_paths: list[Path]) -> dict:
     """Per scenario row of executed_drift campaign results files: runs, verified, verify's
     executed drift [rad] (median, max) and the executed final error [px] (max over runs of the
-    worse camera). Several files (parts of the spec run separately) are read in order; a run
-    key met twice keeps its last row."""
+    worse camera). Several files (parts of the spec run separately) are read in order; a
+    scenario, feature count and seed met twice keeps its last row (a later file re-ran it)."""
     import numpy as np
 
     from reactionless.campaign.store import read_rows
@@ -260,7 +260,7 @@ def drift_summary(csv_paths: list[Path]) -> dict:
     for path in csv_paths:
         for r in read_rows(path):
             if r.kind == "rrt":
-                by_key[r.run_key] = r
+                by_key[(r.scenario, r.features, r.seed)] = r
     rows: dict = {}
     for r in by_key.values():
         rows.setdefault((r.scenario, r.features), []).append(r)
@@ -320,7 +320,7 @@ def drift_lines(dr: dict) -> list[str]:
             f"| {fe} | {', '.join(d['failures']) or 'none'} |"
         )
     src = ", ".join(f"`{s}`" for s in dr["sources"])
-    lines.append(f"\nFrom {src}.\n")
+    lines.append(f"\nFrom {src} (in docs/drift/).\n")
     return lines
 
 
@@ -333,8 +333,10 @@ and verifies each plan as its file would be: the drift column is `verify`'s re-s
 file's motion (version 2: the cubic Hermite, the base from momentum conservation; limit
 **1e-9 rad**), the final error `verify`'s executed final feature error (target 0.5 px). Then
 `python tools/make_execution_doc.py --from-results --drift drift.csv` writes this table (several
-CSV files, parts of the spec run separately, may be given). The `hard` suite's rows are in
-docs/hard.md; `collision-plate` (about 7,000 iterations per plan) is not in the spec.
+CSV files, parts of the spec run separately, may be given). A Table II row missing below is in
+docs/results.md (`reactionless reproduce`, 20 seeds, verified with the same limit). The `hard`
+suite's rows are in docs/hard.md; `collision-plate` (about 7,000 iterations per plan) is not in
+the spec.
 """
 
 
