@@ -15,7 +15,7 @@ from reactionless.execute import simulate_execution
 from reactionless.planfile import read_plan, write_plan
 from reactionless.planner import DirectServo, ImageSpaceRRT, PlannerOptions, Step
 from reactionless.planner.refine import path_drift
-from reactionless.robot.hermite import interval_base_rotations
+from reactionless.robot.hermite import interval_base_rotation, interval_base_rotations
 from reactionless.scenario import load_scenario
 from reactionless.verify import verify_plan
 
@@ -313,11 +313,26 @@ def test_an_extension_whose_hermite_turns_the_base_too_much_is_rejected(symmetri
     free = integrate_step(*args)
     assert free.ok
     row = free.rows[0]
-    theta = np.stack((sc.q_init[7:], row.q[7:]))
-    rates = np.stack((row.v[6:], row.v[6:]))
-    ends = np.stack((row.v_end[6:], row.v_end[6:]))
-    turn = float(np.linalg.norm(interval_base_rotations(sc.robot, theta, rates, ends, opts.dt)[1]))
+    est = interval_base_rotation(
+        sc.robot, sc.q_init[7:], row.q[7:], row.v[6:], row.v_end[6:], opts.dt
+    )
+    turn = float(np.linalg.norm(est))
     assert turn > 1e-16  # measured ~1e-13: well above round-off
+    # the single-interval estimate against an independent integration of that interval (the
+    # Magnus re-simulation of verify, base reset to identity)
+    q0 = sc.q_init.copy()
+    q0[:7] = [0, 0, 0, 0, 0, 0, 1]
+    ex = simulate_execution(
+        sc.robot,
+        q0,
+        np.stack((row.v[6:], row.v[6:])),
+        opts.dt,
+        16,
+        np.stack((sc.q_init[7:], row.q[7:])),
+        np.stack((row.v_end[6:], row.v_end[6:])),
+    )
+    sim = pin.log3(pin.Quaternion(ex.q[-1][3:7]).toRotationMatrix())
+    assert np.linalg.norm(est - sim) < 1e-3 * np.linalg.norm(sim)
     assert integrate_step(*args, max_rotation=0.5 * turn).cause == "drift"
     assert integrate_step(*args, max_rotation=2.0 * turn).ok
     assert integrate_step(*args, max_rotation=0.0).ok

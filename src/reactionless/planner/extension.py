@@ -44,7 +44,7 @@ import numpy as np
 
 from reactionless.errors import ConfigurationError, NumericalError
 from reactionless.planner.constraints import Constraints
-from reactionless.robot.hermite import interval_base_rotations
+from reactionless.robot.hermite import interval_base_rotation
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 
 __all__ = [
@@ -264,11 +264,8 @@ def integrate_step(
             return Step(cause="joint_rate", evaluations=evals)
         if max_rotation > 0 and integrator != "euler":
             q_start = rows[-1].q if rows else q_p
-            theta = np.stack((q_start[7:], q[7:]))
-            rates = np.stack((v[6:], v[6:]))
-            rates_end = np.stack((v_end[6:], v_end[6:]))
-            d = interval_base_rotations(system.robot, theta, rates, rates_end, h)[1]
-            if float(np.linalg.norm(d)) > max_rotation:
+            d = interval_base_rotation(system.robot, q_start[7:], q[7:], v[6:], v_end[6:], h)
+            if math.sqrt(d @ d) > max_rotation:
                 return Step(cause="drift", evaluations=evals)
         rows.append(Substep(q, v, st, v_end))
     return Step(tuple(rows), evaluations=evals)

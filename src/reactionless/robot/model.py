@@ -273,8 +273,9 @@ class FreeFloatingRobot:
 
     def base_map(self, q: np.ndarray) -> np.ndarray:
         """Only ``-H_b^{-1} H_bm`` (6, n) at ``q``: the base twist (base frame) per unit joint rate
-        under zero momentum. Cheaper than :meth:`evaluate` (mass matrix only)."""
-        return _momentum_maps(self._mass_matrix(q))[0]
+        under zero momentum. Cheaper than :meth:`evaluate` (mass matrix and one Cholesky
+        solve only: the same factor and solve as :func:`_momentum_maps`, bit for bit)."""
+        return -_base_solve(self._mass_matrix(q))[1]
 
     def _mass_matrix(self, q: np.ndarray, convention=pin.Convention.LOCAL) -> np.ndarray:
         """Joint-space mass matrix ``M(q)`` (nv, nv), symmetric (Pinocchio 3+ fills all of it;
@@ -373,6 +374,17 @@ def _unbound(model: pin.Model, joints: Sequence[str]) -> None:
     model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit = lo, hi, vel
 
 
+def _base_solve(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(U, X)``: the Cholesky factor ``H_b = U^T U`` of the base block of ``M`` and
+    ``X = H_b^{-1} H_bm`` (6, n). Raises :class:`NumericalError` when ``H_b`` is not
+    numerically positive definite (e.g. a massless base in a user URDF)."""
+    U, info = _potrf(M[:6, :6], lower=0, clean=1)
+    if info != 0:
+        raise NumericalError("the base inertia block H_b is singular")
+    X, info = _potrs(U, M[:6, 6:])  # H_b^{-1} H_bm
+    return U, X
+
+
 def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(base_map, S, I~_bm)`` from the mass matrix (DESIGN section 2), from one Cholesky
     factorisation ``H_b = U^T U`` of the base block (``U`` upper triangular, linear rows first):
@@ -386,10 +398,7 @@ def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Raises :class:`NumericalError` when ``H_b`` is not numerically positive definite (e.g. a
     massless base in a user URDF)."""
-    U, info = _potrf(M[:6, :6], lower=0, clean=1)
-    if info != 0:
-        raise NumericalError("the base inertia block H_b is singular")
-    X, info = _potrs(U, M[:6, 6:])  # H_b^{-1} H_bm
+    U, X = _base_solve(M)
     base_map = -X
     Uw = U[3:, 3:]
     S = Uw.T @ Uw
