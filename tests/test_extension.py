@@ -79,6 +79,35 @@ def test_substeps_re_evaluate_the_map_at_each_part(setup):
     assert not np.array_equal(held.end.q, two.end.q)
 
 
+def test_rk4_substeps_start_from_the_previous_end_velocity_evaluating_the_extra_once(setup):
+    """RK4 substeps: the second starts from the first's end velocity ``f(q)`` (the same law,
+    held rate and ``extra_at``), bit for bit the chained one-part steps, and ``extra_at`` (the
+    planner's self-motion, which may evaluate the system) is called once per evaluated state:
+    3 stages and the end per substep."""
+    system, cons, st0, sdot = setup
+    calls = []
+
+    def extra_at(st):
+        calls.append(st)
+        u = 1e-3 * st.law.J_r[:, 0]
+        return np.concatenate([st.robot.base_map @ u, u])
+
+    def step(st, dt, n):
+        J_r, B_r = st.law.J_r, st.B_r
+        args = (system, cons, st.robot.q, J_r, B_r, sdot, dt, n, st.features, extra_at(st))
+        return integrate_step(*args, extra_at=extra_at, integrator="rk4")
+
+    two = step(st0, 0.2, 2)
+    assert two.ok and len(two.rows) == 2
+    assert len(calls) == 1 + 2 * 4
+    assert len({id(s) for s in calls}) == len(calls)
+    first = step(st0, 0.1, 1)
+    second = step(first.end.state, 0.1, 1)
+    np.testing.assert_array_equal(two.rows[1].v, second.end.v)
+    np.testing.assert_array_equal(two.rows[1].q, second.end.q)
+    np.testing.assert_array_equal(two.rows[1].v_end, second.end.v_end)
+
+
 class RecordingConstraints(Constraints):
     """Checks like the real constraints, records every state checked, and rejects the
     ``reject_at``-th one (1-based) as a field-of-view violation."""

@@ -224,10 +224,13 @@ def integrate_step(
             st_k = rows[-1].state
             J_r, B_r = st_k.law.J_r, st_k.B_r
             reference = st_k.features
-        v = reactionless_velocity(J_r, B_r, sdot)
-        add = extra if k == 0 else (extra_at(rows[-1].state) if extra_at is not None else None)
-        if add is not None:
-            v = v + add
+        if k > 0 and integrator != "euler":
+            v = rows[-1].v_end  # f at the previous end: the same law, s_dot and extra_at
+        else:
+            v = reactionless_velocity(J_r, B_r, sdot)
+            add = extra if k == 0 else (extra_at(rows[-1].state) if extra_at is not None else None)
+            if add is not None:
+                v = v + add
         if not math.isfinite(v.sum()):
             return Step(cause="numerical", evaluations=evals)
         if not constraints.rates_ok(v[6:]):

@@ -90,6 +90,7 @@ class ImageSpaceRRT:
         plan. Never raises for planning failures: the outcome says what happened.
         """
         self._law_evaluations = 0
+        self._climb_at: tuple[SystemState | None, np.ndarray | None] = (None, None)  # _climb's
         # the budget that connect chains and settling honour too (see _budget_cut)
         self._deadline, self._should_stop, self._cut = 0.0, should_stop, ""
         # with substeps: each node's substeps (q, v, v_end, mu), kept for the result so that
@@ -258,10 +259,14 @@ class ImageSpaceRRT:
     def _climb(self, st: SystemState) -> np.ndarray | None:
         """The self-motion velocity added to extensions from ``st`` (option ``mu_climb``),
         faded out near the goal (so the plan still ends at rest)."""
+        if self._climb_at[0] is st:  # the end state of a step: its v_end computed it
+            return self._climb_at[1]
         o = self.options
-        return faded_climb(
+        v = faded_climb(
             self.system, st, self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval
         )
+        self._climb_at = (st, v)
+        return v
 
     def _view(self, st: SystemState) -> np.ndarray | None:
         """The settling's view-keeping self-motion at ``st`` (option ``settle_view_band``;
@@ -536,6 +541,7 @@ class ImageSpaceRRT:
         settle = counters["settle"]
         traj = self._trajectory(tree, last, S, settle)
         self._substeps, self._viewed, self._last = {}, set(), (-1, None)
+        self._climb_at = (None, None)
         refined, estimate = 0, None
         if self.options.integrator == "rk4" and len(traj) > 1:
             estimate = path_drift(self.system.robot, traj)
