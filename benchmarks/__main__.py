@@ -3,6 +3,7 @@
     python -m benchmarks            # full run (see docs/performance.md for its runtime)
     python -m benchmarks --quick    # a smoke run on tiny budgets (used by the tests)
     python -m benchmarks --peers    # OMPL's control planners beside ours (benchmarks/peers.py)
+    python -m benchmarks --ratio    # only the per-evaluation ratio target (floor + symmetric 6)
 
 Everything is measured in one run on one machine; medians of repeats. Speed is never asserted
 in the unit tests: this command reports it, with the targets met or not (issue 13): planner
@@ -484,6 +485,26 @@ def report(res: dict) -> str:
     return "\n".join(L)
 
 
+def ratio_only(seeds: int, quick: bool, js: str | None) -> int:
+    """The ratio target alone (planner time per law evaluation / floor), from the same
+    functions as the full run: ``floor`` and the ``symmetric:6`` Table II row."""
+    res: dict = {"quick": quick, "machine": machine()}
+    res["floor"] = floor(200 if quick else 3000)
+    res["per_iteration"] = _summary(_plans("symmetric", 6, None, seeds, warm=not quick))
+    f, p = res["floor"], res["per_iteration"]
+    res["ratio"] = p["per_evaluation_us_median"] / f["floor_us"]
+    res["load_end"] = " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    if js:
+        Path(js).write_text(json.dumps(res, indent=1))
+    print(
+        f"planner time per law evaluation / floor: {res['ratio']:.2f}x "
+        f"({p['per_evaluation_us_median']:.0f} us / {f['floor_us']:.1f} us; symmetric, 6 "
+        f"features, paper preset, {seeds} seeds; load {res['machine']['load']} at the start, "
+        f"{res['load_end']} at the end)"
+    )
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if "--peers" in argv:  # OMPL's planners beside ours (benchmarks/peers.py)
@@ -509,9 +530,18 @@ def main(argv: list[str] | None = None) -> int:
         default=3,
         help="seeds per hard-suite scenario (default 3; 0: not measured; quick runs: 0)",
     )
+    ap.add_argument(
+        "--ratio",
+        action="store_true",
+        help="only the ratio target: the floor and the symmetric 6-feature plan with the paper "
+        "preset over --seeds seeds, measured as the full run measures them; prints the ratio, "
+        "writes --json only when given and no Markdown",
+    )
     args = ap.parse_args(argv)
     q = args.quick
     seeds = 1 if q else args.seeds
+    if args.ratio:
+        return ratio_only(seeds, q, args.json)
     hard_seeds = 0 if q else args.hard_seeds
     res = {"quick": q, "machine": machine()}
     t0 = time.perf_counter()

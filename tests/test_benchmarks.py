@@ -44,3 +44,21 @@ def test_benchmark_command_runs_quick(tmp_path):
     assert hard and hard[0]["met"] is None  # not measured in a quick run
     text = out.read_text()
     assert "## Targets" in text and "floor" in text
+
+
+def test_benchmark_ratio_alone_runs_quick(tmp_path):
+    """``--ratio``: the floor and the symmetric 6-feature plan only, the ratio printed."""
+    js = tmp_path / "ratio.json"
+    res = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--ratio", "--quick", "--json", str(js)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert res.returncode == 0, res.stderr
+    data = json.loads(js.read_text())
+    f, p = data["floor"], data["per_iteration"]
+    assert data["ratio"] == p["per_evaluation_us_median"] / f["floor_us"] > 0
+    assert all(r["success"] for r in p["runs"]) and len(p["runs"]) == 1
+    assert f"{data['ratio']:.2f}x" in res.stdout
