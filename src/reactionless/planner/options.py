@@ -156,7 +156,7 @@ class PlannerOptions:
             integer >= 1; at or below ``substeps`` nothing is refined).
         max_edge_rotation: an extension (each of its substeps) whose cubic Hermite, the plan's
             motion between its two samples, rotates the base by more than this [rad]
-            (:func:`reactionless.robot.hermite.interval_base_rotations`, two momentum maps) is
+            (:func:`reactionless.robot.hermite.interval_base_rotation`, two momentum maps) is
             rejected with cause ``drift``: it is no faithful sample of the continuous motion,
             and a finer integration may find what it steps over (near-singularity seed 16:
             one edge at 1.07 rad/s rotated the base 7.9e-5 rad, and the refinement's replay
