@@ -317,6 +317,29 @@ def test_law_evaluations_count_the_climbs_finite_differences():
     assert calls > 1 + 4 * res.stats.iterations  # 4 per RK4 step, and the climb's
 
 
+def test_the_climb_is_computed_once_per_state(monkeypatch):
+    """The self-motion climb at a step's end state (its end velocity's, the next substep's
+    start and the new node's) and at the next substep's start is computed once per state: its
+    finite difference is a whole system evaluation. The plan is the same."""
+    import reactionless.planner.rrt as rrt
+
+    sc = load_scenario("hard/mu-wall-depth")
+    opts = replace(sc.options, substeps=2, settle=False, max_iterations=10, mu_min=1.5e5)
+    ref = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    seen = []
+    climb = rrt.faded_climb
+
+    def counted(system, st, *args):
+        seen.append(st)  # kept alive: ids stay unique
+        return climb(system, st, *args)
+
+    monkeypatch.setattr(rrt, "faded_climb", counted)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert len(seen) > 4 * res.stats.iterations
+    assert len({id(st) for st in seen}) == len(seen)
+    np.testing.assert_array_equal(res.trajectory.q, ref.trajectory.q)
+
+
 # -- presets --------------------------------------------------------------------------------------
 def test_presets():
     assert PlannerOptions() == PlannerOptions.from_preset("paper")
