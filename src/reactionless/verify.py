@@ -27,9 +27,10 @@ from reactionless.errors import PlanFileError, ReactionlessError
 from reactionless.execute import simulate_execution
 from reactionless.metrics import per_arm_norms, per_camera_errors, total_base_reaction
 from reactionless.planfile import PlanFile
-from reactionless.planner.constraints import joint_rate_limits
+from reactionless.planner.constraints import collision_model, joint_rate_limits
 from reactionless.planner.extension import law_step
-from reactionless.planner.steering import faded_climb, view_velocity
+from reactionless.planner.options import PlannerOptions
+from reactionless.planner.steering import clearance_velocity, faded_climb, view_velocity
 from reactionless.servo import EyeInHandSystem, reactionless_velocity
 from reactionless.verify_clearance import clearance_checks
 from reactionless.vision import feature_scale
@@ -308,7 +309,8 @@ def _law_consistency(
     reactionless law: ``q[i]`` against the RK4 step of the law from ``q[i-1]`` with the stored
     feature rate, and the stored start and end joint rates against ``J_r s_dot`` at ``q[i-1]``
     and ``q[i]`` (eq. 7), the planner's self-motion climb (option ``mu_climb``, recomputed with
-    the same function) added to the law when the plan used it, and on the settling rows
+    the same function) added to the law when the plan used it, so is the clearance climb
+    (option ``clearance_climb``; plans written before it have none), and on the settling rows
     (from ``settle_from``) the view-keeping self-motion (option ``settle_view_band``; plans
     written before it have none)."""
     robot = system.robot
@@ -323,9 +325,18 @@ def _law_consistency(
     sf = plan.meta.get("settle_from")
     settle_from = Q.shape[0] if sf is None else int(sf)
     settling = False  # whether the row being checked is a settling step
+    clear_band, min_clear = float(opts.get("clearance_climb", 0.0)), 0.0
+    collision = None
+    if clear_band > 0:
+        min_clear = float(opts.get("min_clearance", 0.0))
+        check = bool(opts.get("collision_check", True))
+        collision = collision_model(robot, system.mounts, PlannerOptions(collision_check=check))
 
     def extra_at(st):
         climb = faded_climb(system, st, scale, z_d, mu_climb, mu_min, profile)
+        clear = clearance_velocity(collision, st, scale, z_d, clear_band, min_clear)
+        if clear is not None:
+            climb = clear if climb is None else climb + clear
         view = view_velocity(system, st, band, margin) if settling else None
         if climb is None or view is None:
             return view if climb is None else climb

@@ -25,6 +25,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "connect_steps": 500,
         "mu_climb": 0.3,
         "climb_profile": "smooth",
+        "clearance_climb": 0.05,
         "growth_exponent": 0.5,
         "settle_gain": 2.0,
         "settle_brake": True,
@@ -144,6 +145,14 @@ class PlannerOptions:
             configuration that fades out at a ridge of ``mu``; ``"sign"`` the earlier ramp with
             the sign of the gradient, which chatters at a ridge and makes the executed cubic
             Hermite rotate the base (:func:`reactionless.planner.steering.climb_velocity`).
+        clearance_climb: band [m] of the self-motion that raises the clearance
+            (:func:`reactionless.planner.steering.clearance_velocity`): while a checked pair of
+            collision geometries is closer than ``min_clearance`` plus this, a motion in the
+            null space of the features and of the reactionless constraint (no feature changes
+            to first order, the base does not rotate) pushes it apart, its distance recovering
+            exponentially to the band's edge; added to every extension like the ``mu_climb``,
+            faded out near the goal. Only for robots with collision geometry and
+            ``collision_check`` on; 0 disables it (the paper).
         drift_tolerance: error control on the plan's continuous representation [rad]: when the
             estimated base rotation that executing the found path's cubic Hermite causes
             (:func:`reactionless.planner.refine.path_drift`) exceeds it, the path is re-integrated
@@ -198,6 +207,7 @@ class PlannerOptions:
     mu_drop_limit: float = 0.0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
+    clearance_climb: float = 0.0
     drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
     max_edge_rotation: float = 1e-7
@@ -334,6 +344,13 @@ class PlannerOptions:
             self.climb_profile in ("smooth", "sign"),
             "climb_profile",
             'expected "smooth" or "sign"',
+        )
+        need(
+            _num(self.clearance_climb)
+            and math.isfinite(self.clearance_climb)
+            and self.clearance_climb >= 0,
+            "clearance_climb",
+            "expected a finite number >= 0 [m] (0: off)",
         )
         need(
             _is_int(self.connect_steps) and self.connect_steps >= 0,

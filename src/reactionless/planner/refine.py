@@ -121,8 +121,8 @@ def replay_path(rrt: Any, tree: Tree, path: np.ndarray, S: np.ndarray, settle: i
             if cut:
                 why = "interrupted" if cut == "stop" else "cut by the time budget"
                 break
-            zdot, climb = tree.zdot[int(path[k])], tree.climb[node] if o.mu_climb > 0 else None
-            at = rrt._climb if o.mu_climb > 0 else None
+            zdot, climb = tree.zdot[int(path[k])], tree.climb[node] if rrt._climbs else None
+            at = rrt._climb if rrt._climbs else None
             rrt._view_used = False
             if k >= first_settle and o.settle_view_band > 0:  # as _settle's extensions
                 view = rrt._view(st)

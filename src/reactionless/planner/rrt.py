@@ -34,7 +34,12 @@ from reactionless.planner.result import (
     start_only_result,
 )
 from reactionless.planner.sampling import FeatureSampler
-from reactionless.planner.steering import faded_climb, filter_weak, view_velocity
+from reactionless.planner.steering import (
+    clearance_velocity,
+    faded_climb,
+    filter_weak,
+    view_velocity,
+)
 from reactionless.planner.tree import Tree, mu_drop, rate_growth
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
@@ -67,6 +72,10 @@ class ImageSpaceRRT:
         self.system = system
         self.options = options or PlannerOptions()
         self.constraints = Constraints(system, self.options)
+        #: whether extensions carry a self-motion climb (``mu_climb``, ``clearance_climb``)
+        self._climbs = self.options.mu_climb > 0 or (
+            self.options.clearance_climb > 0 and self.constraints.collision is not None
+        )
         self._law_evaluations = 0  # of the current plan() call
         self._view_used = False  # whether the last extension's view-keeping motion acted
 
@@ -256,12 +265,16 @@ class ImageSpaceRRT:
         return step
 
     def _climb(self, st: SystemState) -> np.ndarray | None:
-        """The self-motion velocity added to extensions from ``st`` (option ``mu_climb``),
-        faded out near the goal (so the plan still ends at rest)."""
+        """The self-motion velocity added to extensions from ``st`` (options ``mu_climb`` and
+        ``clearance_climb``), faded out near the goal (so the plan still ends at rest)."""
         o = self.options
-        return faded_climb(
+        mu = faded_climb(
             self.system, st, self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval
         )
+        clear = clearance_velocity(
+            self.constraints.collision, st, self._S, self._z_d, o.clearance_climb, o.min_clearance
+        )
+        return _plus(mu, clear)
 
     def _view(self, st: SystemState) -> np.ndarray | None:
         """The settling's view-keeping self-motion at ``st`` (option ``settle_view_band``;
@@ -275,7 +288,7 @@ class ImageSpaceRRT:
 
     def _settle_extra(self, st: SystemState) -> np.ndarray | None:
         """The velocity added to the law at a state of a settling step: climb plus view."""
-        climb = self._climb(st) if self.options.mu_climb > 0 else None
+        climb = self._climb(st) if self._climbs else None
         return _plus(climb, self._view(st))
 
     def _eval(self, q: np.ndarray) -> SystemState:
@@ -301,8 +314,8 @@ class ImageSpaceRRT:
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, gain or o.gain, o.beta, o.a_bound)
         if o.max_joint_rate > 0:
             zdot = filter_weak(zdot, tree.J_r[p], S, self._rate_bound(tree, p, S), mode)
-        climb = tree.climb[p] if o.mu_climb > 0 else None
-        at = self._climb if o.mu_climb > 0 else None
+        climb = tree.climb[p] if self._climbs else None
+        at = self._climb if self._climbs else None
         self._view_used = False
         if view is not None:
             climb, at = _plus(climb, self._view(view)), self._settle_extra
@@ -452,7 +465,7 @@ class ImageSpaceRRT:
     def _climb_at_rest(self, tree: Tree, node: int, arms) -> bool:
         """Whether the (faded) climb from ``node`` moves every arm below half the at-rest rate:
         only there can braking end at rest (the climb does not brake)."""
-        if self.options.mu_climb <= 0:
+        if not self._climbs:
             return True
         c = tree.climb[node][6:]
         return all(np.linalg.norm(c[a]) < 0.5 * self.options.settle_joint_velocity for a in arms)
@@ -462,7 +475,7 @@ class ImageSpaceRRT:
         if p < 0:
             return True
         theta_dot = tree.J_r[p] @ (tree.zdot[node] / S)
-        if self.options.mu_climb > 0:
+        if self._climbs:
             theta_dot = theta_dot + tree.climb[p][6:]
         if node in self._viewed:  # a view-keeping step: its start rates as integrated
             theta_dot = self._substeps[node][0][1][6:]
@@ -489,7 +502,7 @@ class ImageSpaceRRT:
             i, p = path[row], tree.parent[path[row]]
             sdot = tree.zdot[i] / S
             steps: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, float | None]]
-            climb = tree.climb[p] if self.options.mu_climb > 0 else None
+            climb = tree.climb[p] if self._climbs else None
             if n == 1 and int(i) not in self._viewed:
                 v = reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot)
                 v = v if climb is None else v + climb

@@ -44,6 +44,7 @@ from collections.abc import Callable
 import numpy as np
 
 from reactionless.errors import NumericalError
+from reactionless.robot.collision import CollisionModel
 from reactionless.servo import EyeInHandSystem, SystemState
 from reactionless.vision import point_interaction
 
@@ -58,6 +59,10 @@ __all__ = [
     "CLIMB_PROFILES",
     "CLIMB_FADE",
     "faded_climb",
+    "null_basis",
+    "clearance_velocity",
+    "CLEARANCE_GAIN",
+    "CLEARANCE_RATE",
 ]
 
 
@@ -185,6 +190,16 @@ def climb_velocity(
     return (rate * min(1.0, x) * np.sign(grad)) * v
 
 
+def null_basis(state: SystemState) -> np.ndarray:
+    """Orthonormal basis (rows, (k, n)) of the null space of ``[J1; I~_bm]``: the joint rates
+    that change neither the features (to first order) nor the base attitude (eq. 4 and the
+    reactionless constraint). ``P = N.T @ N`` projects onto it, whatever basis the SVD picks."""
+    A = np.vstack([state.J1, state.robot.coupling_inertia])
+    _, sig, Vt = np.linalg.svd(A, full_matrices=True)
+    rank = int((sig > sig[0] * 1e-12).sum())
+    return Vt[rank:]
+
+
 #: Gain [1/s] of the view-keeping motion (:func:`view_velocity`): a corner's distance deficit
 #: shrinks by exp(-0.2) = 0.82 per 0.1 s step, faster than the settling itself converges at
 #: the paper's gain (0.96 per step), so the motion is at rest about when the features are; slow
@@ -227,10 +242,7 @@ def view_velocity(
     if band <= 0.0 or all(o.inset >= limit for o in state.observations):
         return None
     n = state.J1.shape[1]
-    A = np.vstack([state.J1, state.robot.coupling_inertia])
-    _, sig, Vt = np.linalg.svd(A, full_matrices=True)
-    rank = int((sig > sig[0] * 1e-12).sum())
-    N = Vt[rank:]  # orthonormal basis of the null space (rows)
+    N = null_basis(state)
     if N.shape[0] == 0:
         return None
     theta_dot = np.zeros(n)
@@ -285,3 +297,74 @@ def faded_climb(
     else:
         rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
     return climb_velocity(system, st, rate, mu_min, profile, evaluate)
+
+
+#: Gain [1/s] of the clearance climb (:func:`clearance_velocity`): a pair's distance deficit
+#: ``f(D)`` recovers as ``d' = gain * f(D)`` where the null space moves it freely.
+CLEARANCE_GAIN = 2.0
+#: Damping [m/rad] of the clearance climb: a pair whose distance gradient in the null space is
+#: ``|P g| = eps`` gets half the push, one with ``|P g| << eps`` almost none.
+CLEARANCE_DAMPING = 0.05
+#: Joint-rate norm [rad/s] the clearance climb approaches and never reaches (a smooth cap).
+CLEARANCE_RATE = 0.3
+
+
+def clearance_velocity(
+    collision: CollisionModel | None,
+    state: SystemState,
+    S: np.ndarray,
+    z_d: np.ndarray,
+    band: float,
+    margin: float,
+) -> np.ndarray | None:
+    """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that raises the clearance, added
+    to every extension like the ``mu`` climb (option ``clearance_climb``, the band [m]).
+
+    The image-space law cannot steer a camera sideways past an obstacle when that move changes
+    none of its features (orbiting its target at a fixed distance, ``collision-plate``); the
+    null space of ``[J1; I~_bm]`` can. For every checked pair (:mod:`reactionless.robot.
+    collision`) closer than ``limit = margin + band`` (``margin``: ``min_clearance``), with
+    deficit ``D = limit - d`` and ``g`` the gradient of its distance in the joint rates along
+    the momentum-conserving motion (:meth:`CollisionModel.near`'s gradient times
+    ``[base_map; I]``) [m/rad],
+
+        u = sum_pairs gain f(D) P g / (|P g|^2 + eps^2),    f(D) = band * smoothstep(D / band),
+        theta_dot = w * CLEARANCE_RATE * tanh(|u| / CLEARANCE_RATE) u / |u|,
+
+    ``P`` the projector onto that null space (:func:`null_basis`), ``gain`` and ``eps``
+    :data:`CLEARANCE_GAIN` and :data:`CLEARANCE_DAMPING`: no feature changes to first order,
+    the base does not rotate, and one pair's distance grows at ``gain f(D) |P g|^2 / (|P g|^2 +
+    eps^2)`` before the cap (a damped Newton step: a pair the null space can hardly move gets a
+    small push, not a huge one, so the motion stays continuous where a witness point moves to
+    another face and ``P g`` grows from ~0). ``f`` is C2 where a pair enters the band and the
+    cap is smooth, so the RK4 step and the plan's cubic Hermite follow the motion (a linear ramp,
+    an undamped step above a reach threshold and a hard cap made one interval's rates jump 0.14
+    -> 0.32 rad/s: 1.6e-8 rad executed drift on collision-plate seed 2; a plain gradient step
+    was too weak there: 13,560 iterations). ``w = smoothstep(e /
+    CLIMB_FADE)``, ``e`` the scaled distance of ``state``'s features to the goal ``z_d`` (``S``:
+    the feature scale): the climb fades out near the goal so the plan still ends at rest.
+    ``None`` when ``band <= 0``, there is no collision model, no pair is within the band, or
+    nothing moves."""
+    if band <= 0.0 or collision is None:
+        return None
+    e = float(np.linalg.norm(S * state.features - z_d))
+    w = smoothstep(e / CLIMB_FADE)
+    if w <= 0.0:
+        return None
+    limit = margin + band
+    _, dist, grad = collision.near(state.robot.q, limit)
+    if dist.size == 0:
+        return None
+    N = null_basis(state)
+    if N.shape[0] == 0:
+        return None
+    rs = state.robot
+    G = grad[:, 6:] + grad[:, :6] @ rs.base_map  # d d / d theta along zero momentum [m/rad]
+    P = N.T @ (N @ G.T)  # the projected gradients, columns (n, k)
+    f = np.array([band * smoothstep((limit - d) / band) for d in dist])
+    u = P @ (CLEARANCE_GAIN * f / ((P * P).sum(axis=0) + CLEARANCE_DAMPING**2))
+    norm = float(np.linalg.norm(u))
+    if norm == 0.0 or not math.isfinite(norm):
+        return None
+    theta_dot = (w * CLEARANCE_RATE * math.tanh(norm / CLEARANCE_RATE) / norm) * u
+    return rs.velocity(theta_dot)

@@ -163,6 +163,8 @@ class CollisionModel:
         self._data = model.createData()
         self._gdata = pin.GeometryData(geoms)
         self._margin: float | None = None
+        self._gnear = pin.GeometryData(geoms)  # for near(): its own security margin
+        self._near_margin: float | None = None
 
     @staticmethod
     def _close_at_home(
@@ -225,6 +227,61 @@ class CollisionModel:
         return not pin.computeCollisions(
             self.robot.model, self._data, self.geometry, self._gdata, q, True
         )
+
+    def near(self, q: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The pairs closer than ``limit`` [m] at ``q``, with the gradient of their distance.
+
+        Returns ``(index, distance, gradient)``: the pairs' indices in ``self.pairs`` (k,), their
+        distances [m] (k,) and ``gradient`` (k, nv), the rate of each distance per unit of the
+        generalized velocity ``v = [v_b; theta_dot]`` (Pinocchio's free-flyer convention: base
+        twist in the base frame), so that ``d_dot = gradient @ v``. With ``p1``, ``p2`` the
+        witness points (coal's nearest points, world frame) and ``n = (p2 - p1) / d`` the unit
+        vector from the first geometry to the second, ``d_dot = n . (v_p2 - v_p1)``, each
+        witness point moving with its geometry's body: ``J_p = J_v - [p - o]_x J_w`` from the
+        parent joint's Jacobian in world axes (origin ``o``); a plate's points do not move.
+        Exact where the witness points are unique (distinct shapes, ``d > 0``); a first-order
+        cheap test (coal's collision query with ``limit`` as security margin, stopping at the
+        first pair) returns nothing at once when no pair is that close."""
+        nv = self.robot.nv
+        empty = (np.zeros(0, dtype=int), np.zeros(0), np.zeros((0, nv)))
+        if not self.pairs:
+            return empty
+        model, data, gd = self.robot.model, self._data, self._gnear
+        if self._near_margin != limit:
+            for req in gd.collisionRequests:
+                req.security_margin = limit
+            self._near_margin = limit
+        if not pin.computeCollisions(model, data, self.geometry, gd, q, True):
+            return empty
+        pin.computeCollisions(model, data, self.geometry, gd, q, False)
+        hits = [k for k, r in enumerate(gd.collisionResults) if r.isCollision()]
+        pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians
+        dist = np.zeros(len(hits))
+        grad = np.zeros((len(hits), nv))
+        for i, k in enumerate(hits):
+            r = pin.computeDistance(self.geometry, gd, k)
+            d = float(r.min_distance)
+            dist[i] = d
+            if d <= 0.0:
+                continue  # in contact: no unique direction (the planner never gets there)
+            p1, p2 = np.array(r.getNearestPoint1()), np.array(r.getNearestPoint2())
+            n = (p2 - p1) / np.linalg.norm(p2 - p1)
+            a, b = self.pairs[k]
+            grad[i] = n @ (self._point_jacobian(b, p2) - self._point_jacobian(a, p1))
+        idx = np.array(hits, dtype=int)
+        keep = dist < limit  # coal's margin test is inclusive of the margin itself
+        return idx[keep], dist[keep], grad[keep]
+
+    def _point_jacobian(self, g: int, p: np.ndarray) -> np.ndarray:
+        """Linear velocity (3, nv) [m/s per unit of ``v``] of the world point ``p`` moving with
+        geometry ``g`` (world axes), after ``computeJointJacobians``; zero for a plate."""
+        joint = self.geometry.geometryObjects[g].parentJoint
+        if joint == 0:
+            return np.zeros((3, self.robot.nv))
+        model, data = self.robot.model, self._data
+        J = pin.getJointJacobian(model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        r = p - data.oMi[joint].translation
+        return J[:3] - pin.skew(r) @ J[3:]
 
 
 def _adjacent_links(urdf_text: str) -> set[frozenset[str]]:
