@@ -69,6 +69,14 @@ CASES: list[Case] = [
         scenario_edit(("re:^\\[planner\\].*$", "[planner]\nmin_clearance = -0.01")),
     ),
     Case(
+        "option-clearance-climb-negative",
+        O,
+        "`clearance_climb = -0.05` under `[planner]` (a negative clearance band)",
+        E + "bad.toml: planner.clearance_climb: expected a finite number >= 0 [m] (0: off), got "
+        "a number (-0.05)",
+        scenario_edit(("re:^\\[planner\\].*$", "[planner]\nclearance_climb = -0.05")),
+    ),
+    Case(
         "start-collision",
         O,
         "`min_clearance = 0.5` under `[planner]` (the start's two first links are 0.42 m apart)",

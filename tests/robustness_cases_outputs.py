@@ -236,6 +236,14 @@ CASES: list[Case] = [
         needs_plan=True,
     ),
     Case(
+        "plan-clearance-climb-null",
+        P,
+        "`meta.planner.clearance_climb` = null (verify recomputes the clearance climb with it)",
+        E + "plan.npz: meta.planner.clearance_climb: expected a finite number",
+        meta_variant(lambda m: m["planner"].__setitem__("clearance_climb", None)),
+        needs_plan=True,
+    ),
+    Case(
         "plan-collision-check-type",
         P,
         '`meta.planner.collision_check` = "yes"',

@@ -377,8 +377,9 @@ def test_collision_scenario_direct_servo_hits_the_plate(plate_scenario):
 
 def test_collision_scenario_planner_goes_around(plate_scenario):
     """The planner (seed 0) reaches the goal with every sample at least min_clearance from
-    everything, after rejecting thousands of colliding extensions (about 7,300 iterations:
-    the longest test of this file)."""
+    everything (with the default preset's clearance climb, in about 100 iterations; without it
+    after rejecting thousands of colliding extensions, about 7,300 iterations:
+    tests/test_clearance_climb.py)."""
     from reactionless.planner import ImageSpaceRRT
     from reactionless.planner.constraints import sample_clearance
 
@@ -387,6 +388,5 @@ def test_collision_scenario_planner_goes_around(plate_scenario):
         sc.q_init, sc.desired_features, seed=0
     )
     assert res.outcome.status == "success"
-    assert res.stats.rejections["collision"] > 1000
     clearance = sample_clearance(sc.robot, sc.mounts, sc.options, res.trajectory.q)
     assert clearance is not None and clearance >= sc.options.min_clearance

@@ -323,8 +323,8 @@ def clearance_velocity(
     The image-space law cannot steer a camera sideways past an obstacle when that move changes
     none of its features (orbiting its target at a fixed distance, ``collision-plate``); the
     null space of ``[J1; I~_bm]`` can. For every checked pair (:mod:`reactionless.robot.
-    collision`) closer than ``limit = margin + band`` (``margin``: ``min_clearance``), with
-    deficit ``D = limit - d`` and ``g`` the gradient of its distance in the joint rates along
+    collision`) closer than ``edge = margin + band`` (``margin``: ``min_clearance``), with
+    deficit ``D = edge - d`` and ``g`` the gradient of its distance in the joint rates along
     the momentum-conserving motion (:meth:`CollisionModel.near`'s gradient times
     ``[base_map; I]``) [m/rad],
 
@@ -351,8 +351,8 @@ def clearance_velocity(
     w = smoothstep(e / CLIMB_FADE)
     if w <= 0.0:
         return None
-    limit = margin + band
-    _, dist, grad = collision.near(state.robot.q, limit)
+    edge = margin + band
+    _, dist, grad = collision.near(state.robot.q, edge)
     if dist.size == 0:
         return None
     N = null_basis(state)
@@ -361,7 +361,7 @@ def clearance_velocity(
     rs = state.robot
     G = grad[:, 6:] + grad[:, :6] @ rs.base_map  # d d / d theta along zero momentum [m/rad]
     P = N.T @ (N @ G.T)  # the projected gradients, columns (n, k)
-    f = np.array([band * smoothstep((limit - d) / band) for d in dist])
+    f = np.array([band * smoothstep((edge - d) / band) for d in dist])
     u = P @ (CLEARANCE_GAIN * f / ((P * P).sum(axis=0) + CLEARANCE_DAMPING**2))
     norm = float(np.linalg.norm(u))
     if norm == 0.0 or not math.isfinite(norm):
