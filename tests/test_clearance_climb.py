@@ -73,6 +73,39 @@ def test_near_lists_exactly_the_pairs_within_the_limit(plate, cm):
         assert np.all(dist < limit)
 
 
+def test_near_depends_on_the_configuration_alone_and_clear_reuses_it_only_below_its_limit(
+    plate, cm
+):
+    """``near`` gives the same numbers, bit for bit, whatever was queried before (a fresh coal
+    request per pair: no GJK guess carried over), and ``clear`` answers from a ``near`` that
+    found no pair only for margins up to that limit and the same configuration."""
+    from reactionless.robot.collision import CollisionModel
+
+    q0 = plate.q_init.copy()
+    q1 = q0.copy()
+    q1[7:] += 0.05
+    fresh = CollisionModel(plate.robot, [m.target.corners for m in plate.mounts])
+    ref = fresh.near(q0, 0.3)
+    fresh.near(q1, 0.25)
+    fresh.near(q1, 0.3)
+    again = fresh.near(q0, 0.3)
+    assert all(x.tobytes() == y.tobytes() for x, y in zip(ref, again, strict=True))
+    assert ref[1].size >= 2
+    d = cm.distances(q0).min()  # 0.15 m: camera 1's box and the plate
+    assert 0.14 < d < 0.16
+    assert not cm.near(q0, 0.1)[0].size  # nothing within 0.1 m ...
+    assert cm.clear(q0, 0.1) and cm.clear(q0, 0.05)  # ... so clear at 0.1 m and below
+    assert not cm.clear(q0, 0.2)  # but not at 0.2 m: the cached answer is not reused above
+    # the whole robot moved 0.12 m towards the plate (the base is not rotated at the start:
+    # a plate pair's gradient in the base's linear velocity is minus the unit normal)
+    idx, _, grad = cm.near(q0, 0.155)
+    closer = q0.copy()
+    closer[:3] -= 0.12 * grad[0, :3]
+    assert cm.distances(closer).min() < 0.05
+    cm.near(q0, 0.1)
+    assert not cm.clear(closer, 0.05)  # another configuration: not answered from q0's query
+
+
 def _start(plate):
     system = plate.system()
     st = system.evaluate(plate.q_init)

@@ -165,6 +165,10 @@ class CollisionModel:
         self._margin: float | None = None
         self._gnear = pin.GeometryData(geoms)  # for near(): its own security margin
         self._near_margin: float | None = None
+        # the last near() call: (q bytes, limit, result); a result without pairs also answers
+        # clear(q, margin) for any margin <= limit (no pair is that close)
+        self._near_last: tuple[bytes, float, tuple[np.ndarray, np.ndarray, np.ndarray]] | None
+        self._near_last = None
 
     @staticmethod
     def _close_at_home(
@@ -220,6 +224,10 @@ class CollisionModel:
         distances)."""
         if not self.pairs:
             return True
+        last = self._near_last
+        if last is not None and not last[2][0].size and margin <= last[1]:
+            if last[0] == np.asarray(q, dtype=float).tobytes():
+                return True  # near(q, limit) found no pair closer than limit >= margin
         if self._margin != margin:
             for req in self._gdata.collisionRequests:
                 req.security_margin = margin
@@ -239,13 +247,30 @@ class CollisionModel:
         vector from the first geometry to the second, ``d_dot = n . (v_p2 - v_p1)``, each
         witness point moving with its geometry's body: ``J_p = J_v - [p - o]_x J_w`` from the
         parent joint's Jacobian in world axes (origin ``o``); a plate's points do not move.
-        Exact where the witness points are unique (distinct shapes, ``d > 0``); a first-order
-        cheap test (coal's collision query with ``limit`` as security margin, stopping at the
-        first pair) returns nothing at once when no pair is that close."""
+        Exact where the witness points are unique (``d > 0``; capsules against anything; two
+        boxes in face contact have a kink there, and the gradient is that of the witness points
+        coal returns). A cheap test first (coal's collision query with ``limit`` as security
+        margin, stopping at the first pair) returns nothing at once when no pair is that close
+        (the common case, about the cost of :meth:`clear`). The last call's result
+        is kept (read-only arrays): the planner asks again at the same state, and
+        :meth:`clear` answers from it when it found no pair."""
         nv = self.robot.nv
         empty = (np.zeros(0, dtype=int), np.zeros(0), np.zeros((0, nv)))
         if not self.pairs:
             return empty
+        key = np.asarray(q, dtype=float).tobytes()
+        last = self._near_last
+        if last is not None and last[0] == key and last[1] == limit:
+            return last[2]
+        out = self._near(q, limit, empty)
+        for a in out:
+            a.setflags(write=False)
+        self._near_last = (key, limit, out)
+        return out
+
+    def _near(self, q: np.ndarray, limit: float, empty):
+        """:meth:`near` without its cache."""
+        nv = self.robot.nv
         model, data, gd = self.robot.model, self._data, self._gnear
         if self._near_margin != limit:
             for req in gd.collisionRequests:
@@ -258,15 +283,21 @@ class CollisionModel:
         pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians
         dist = np.zeros(len(hits))
         grad = np.zeros((len(hits), nv))
+        objects = self.geometry.geometryObjects
+        request = coal.DistanceRequest()  # fresh: no GJK guess cached from earlier queries, so
+        # the distances depend on q alone (Pinocchio's per-pair requests warm-start GJK from the
+        # previous query: 1e-15 m differences that the search amplifies)
         for i, k in enumerate(hits):
-            r = pin.computeDistance(self.geometry, gd, k)
+            a, b = self.pairs[k]
+            r = coal.DistanceResult()
+            coal.distance(objects[a].geometry, _transform(gd.oMg[a]), objects[b].geometry,
+                          _transform(gd.oMg[b]), request, r)  # fmt: skip
             d = float(r.min_distance)
             dist[i] = d
             if d <= 0.0:
                 continue  # in contact: no unique direction (the planner never gets there)
             p1, p2 = np.array(r.getNearestPoint1()), np.array(r.getNearestPoint2())
             n = (p2 - p1) / np.linalg.norm(p2 - p1)
-            a, b = self.pairs[k]
             grad[i] = n @ (self._point_jacobian(b, p2) - self._point_jacobian(a, p1))
         idx = np.array(hits, dtype=int)
         keep = dist < limit  # coal's margin test is inclusive of the margin itself
@@ -282,6 +313,10 @@ class CollisionModel:
         J = pin.getJointJacobian(model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         r = p - data.oMi[joint].translation
         return J[:3] - pin.skew(r) @ J[3:]
+
+
+def _transform(M: pin.SE3) -> coal.Transform3s:
+    return coal.Transform3s(M.rotation, M.translation)
 
 
 def _adjacent_links(urdf_text: str) -> set[frozenset[str]]:
