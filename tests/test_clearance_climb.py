@@ -160,7 +160,7 @@ def test_clearance_climb_takes_collision_plate_past_the_plate(plate):
     sc = plate
     system = sc.system()
     opts = replace(sc.options, max_iterations=1000, time_limit=math.inf)
-    assert opts.clearance_climb == 0.05
+    assert opts.clearance_climb == 0.08
     res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=2)
     assert res.outcome.status == "success", res.outcome.reason
     clearance = sample_clearance(sc.robot, sc.mounts, opts, res.trajectory.q)

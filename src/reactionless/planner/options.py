@@ -25,7 +25,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "connect_steps": 500,
         "mu_climb": 0.3,
         "climb_profile": "smooth",
-        "clearance_climb": 0.05,
+        "clearance_climb": 0.08,
         "growth_exponent": 0.5,
         "settle_gain": 2.0,
         "settle_brake": True,

@@ -306,7 +306,10 @@ CLEARANCE_GAIN = 2.0
 #: ``|P g| = eps`` gets half the push, one with ``|P g| << eps`` almost none.
 CLEARANCE_DAMPING = 0.05
 #: Joint-rate norm [rad/s] the clearance climb approaches and never reaches (a smooth cap).
-CLEARANCE_RATE = 0.3
+#: Measured on collision-plate (seeds 0 and 5, band 0.08 m): at 0.3 rad/s the found paths'
+#: executed-drift estimate needed the refinement to 4 substeps (2,784 law evaluations); at
+#: 0.15 rad/s 1.8-2.0e-10 rad without it (928), the same 98 iterations.
+CLEARANCE_RATE = 0.15
 
 
 def clearance_velocity(
