@@ -346,14 +346,17 @@ def clearance_velocity(
     was too weak there: 13,560 iterations). ``w = smoothstep(e /
     CLIMB_FADE)``, ``e`` the scaled distance of ``state``'s features to the goal ``z_d`` (``S``:
     the feature scale): the climb fades out near the goal so the plan still ends at rest.
-    ``None`` when ``band <= 0``, there is no collision model, no pair is within the band, or
-    nothing moves."""
+    ``None`` when ``band <= 0``, there is no collision model, ``[J1; I~_bm]`` has at least as
+    many rows as joints (no self-motion; the pairs are then not even queried), no pair is
+    within the band, or nothing moves."""
     if band <= 0.0 or collision is None:
         return None
     e = float(np.linalg.norm(S * state.features - z_d))
     w = smoothstep(e / CLIMB_FADE)
     if w <= 0.0:
         return None
+    if state.J1.shape[0] + 3 >= state.J1.shape[1]:
+        return None  # no self-motion (one 6-joint arm with 3 features): nothing to query
     edge = margin + band
     _, dist, grad = collision.near(state.robot.q, edge)
     if dist.size == 0:

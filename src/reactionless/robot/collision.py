@@ -249,9 +249,9 @@ class CollisionModel:
         parent joint's Jacobian in world axes (origin ``o``); a plate's points do not move.
         Exact where the witness points are unique (``d > 0``; capsules against anything; two
         boxes in face contact have a kink there, and the gradient is that of the witness points
-        coal returns). A cheap test first (coal's collision query with ``limit`` as security
-        margin, stopping at the first pair) returns nothing at once when no pair is that close
-        (the common case, about the cost of :meth:`clear`). The last call's result
+        coal returns). A collision query with ``limit`` as security margin comes first (about
+        the cost of :meth:`clear`) and returns nothing at once when no pair is that close (the
+        common case); distances only for the pairs it finds. The last call's result
         is kept (read-only arrays): the planner asks again at the same state, and
         :meth:`clear` answers from it when it found no pair."""
         nv = self.robot.nv
@@ -276,9 +276,10 @@ class CollisionModel:
             for req in gd.collisionRequests:
                 req.security_margin = limit
             self._near_margin = limit
-        if not pin.computeCollisions(model, data, self.geometry, gd, q, True):
+        # one pass over every pair (stopping at the first would not save the pass when none is
+        # that close, the common case, and would need a second one when some are)
+        if not pin.computeCollisions(model, data, self.geometry, gd, q, False):
             return empty
-        pin.computeCollisions(model, data, self.geometry, gd, q, False)
         hits = [k for k, r in enumerate(gd.collisionResults) if r.isCollision()]
         pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians
         dist = np.zeros(len(hits))
