@@ -169,6 +169,9 @@ class CollisionModel:
         # clear(q, margin) for any margin <= limit (no pair is that close)
         self._near_last: tuple[bytes, float, tuple[np.ndarray, np.ndarray, np.ndarray]] | None
         self._near_last = None
+        # held once: each access to a GeometryObject (or its shape) from Python copies it
+        self._shapes = [go.geometry for go in geoms.geometryObjects]
+        self._joints = [go.parentJoint for go in geoms.geometryObjects]
 
     @staticmethod
     def _close_at_home(
@@ -284,15 +287,15 @@ class CollisionModel:
         pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians
         dist = np.zeros(len(hits))
         grad = np.zeros((len(hits), nv))
-        objects = self.geometry.geometryObjects
+        shapes = self._shapes
         request = coal.DistanceRequest()  # fresh: no GJK guess cached from earlier queries, so
         # the distances depend on q alone (Pinocchio's per-pair requests warm-start GJK from the
         # previous query: 1e-15 m differences that the search amplifies)
         for i, k in enumerate(hits):
             a, b = self.pairs[k]
             r = coal.DistanceResult()
-            coal.distance(objects[a].geometry, _transform(gd.oMg[a]), objects[b].geometry,
-                          _transform(gd.oMg[b]), request, r)  # fmt: skip
+            coal.distance(shapes[a], _transform(gd.oMg[a]), shapes[b], _transform(gd.oMg[b]),
+                          request, r)  # fmt: skip
             d = float(r.min_distance)
             dist[i] = d
             if d <= 0.0:
@@ -307,7 +310,7 @@ class CollisionModel:
     def _point_jacobian(self, g: int, p: np.ndarray) -> np.ndarray:
         """Linear velocity (3, nv) [m/s per unit of ``v``] of the world point ``p`` moving with
         geometry ``g`` (world axes), after ``computeJointJacobians``; zero for a plate."""
-        joint = self.geometry.geometryObjects[g].parentJoint
+        joint = self._joints[g]
         if joint == 0:
             return np.zeros((3, self.robot.nv))
         model, data = self.robot.model, self._data
