@@ -307,8 +307,9 @@ def _law_consistency(
     """Largest difference [m | rad | rad/s] between a cubic-Hermite plan's samples and the
     reactionless law: ``q[i]`` against the RK4 step of the law from ``q[i-1]`` with the stored
     feature rate, and the stored start and end joint rates against ``J_r s_dot`` at ``q[i-1]``
-    and ``q[i]`` (eq. 7), the planner's self-motion climb (option ``mu_climb``, recomputed with
-    the same function) added to the law when the plan used it, and on the settling rows
+    and ``q[i]`` (eq. 7), the planner's self-motion climb (options ``mu_climb``,
+    ``climb_profile``, ``climb_wall_band``, recomputed with the same function) added to the law
+    when the plan used it, and on the settling rows
     (from ``settle_from``) the view-keeping self-motion (option ``settle_view_band``; plans
     written before it have none)."""
     robot = system.robot
@@ -317,6 +318,7 @@ def _law_consistency(
     opts = plan.meta["planner"]
     mu_climb, mu_min = float(opts.get("mu_climb", 0.0)), float(opts.get("mu_min", 0.0))
     profile = str(opts.get("climb_profile", "sign"))  # plans written before the option: "sign"
+    wall_band = float(opts.get("climb_wall_band", 0.0))  # plans written before it: none
     z_d = scale * a["desired_features"]
     band = float(opts.get("settle_view_band", 0.0))
     margin = float(opts.get("image_margin", 0.0))
@@ -325,7 +327,7 @@ def _law_consistency(
     settling = False  # whether the row being checked is a settling step
 
     def extra_at(st):
-        climb = faded_climb(system, st, scale, z_d, mu_climb, mu_min, profile)
+        climb = faded_climb(system, st, scale, z_d, mu_climb, mu_min, profile, None, wall_band)
         view = view_velocity(system, st, band, margin) if settling else None
         if climb is None or view is None:
             return view if climb is None else climb

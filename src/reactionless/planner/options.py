@@ -28,6 +28,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         "growth_exponent": 0.5,
         "settle_gain": 2.0,
         "settle_brake": True,
+        "mu_drop_limit": 0.03,
+        "mu_drop_regrowth": 2.0,
+        "climb_wall_band": 0.1,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
 }
@@ -130,7 +133,23 @@ class PlannerOptions:
             (border-right: ``mu`` fell 2.75e5 -> 1.05e5 in six steps and every chain stopped
             there). Needs ``max_joint_rate > 0``; 0 disables it (both presets: at 0.03 it
             solves border-right but random-joints then reaches the radius at mu = 1.15e5 and
-            cannot settle; docs/planner.md).
+            cannot settle, unless with ``mu_drop_regrowth`` and ``climb_wall_band``; 0.03 in
+            ``default``, docs/planner.md).
+        mu_drop_regrowth: after a step whose bound ``mu_drop_limit`` (or this rule) lowered,
+            the filter's bound for the next step is at most this factor times that step's joint
+            rate: the rate recovers gradually, as an ODE solver's step grows by a bounded factor
+            after a rejected step, instead of jumping back to ``max_joint_rate`` after one slow
+            step (random-joints' settling: 0.1, 0.009, 0.1, 0.004 ... rad/s, ``mu`` lost 4e3 at
+            every fast step, ``mu_min`` reached 0.13 px from the goal). 0 disables it; else
+            ``>= 1`` (``default``: 2).
+        climb_wall_band: within this fraction of ``mu_min`` above ``mu_min`` the climb
+            (``mu_climb``) is not faded near the goal: its rate is at least ``mu_climb`` times
+            the depth into that band (:func:`reactionless.planner.steering.climb_velocity`), so
+            a robot settling at the wall climbs off it along the self-motion and comes to rest
+            near ``(1 + climb_wall_band) mu_min`` (mu-wall-depth reached the radius at ``mu =
+            1.007e5`` and settling stopped at the bound 0.15 px from the goal, the faded climb
+            at 0.001 rad/s). Far from the goal it changes nothing. 0 disables it; in [0, 1)
+            (``default``: 0.1).
         connect_steps: after every new node, continue goal-directed extensions from it towards
             ``s_d`` (the local planner of eq. 3 with ``s_r = s_d``) for at most this many steps,
             while each step brings the tree closer to the goal (RRT-Connect's greedy "connect";
@@ -196,6 +215,8 @@ class PlannerOptions:
     growth_exponent: float = 0.0
     connect_steps: int = 0
     mu_drop_limit: float = 0.0
+    mu_drop_regrowth: float = 0.0
+    climb_wall_band: float = 0.0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
     drift_tolerance: float = 5e-10
@@ -324,6 +345,20 @@ class PlannerOptions:
             and self.mu_drop_limit >= 0,
             "mu_drop_limit",
             "expected a finite number >= 0",
+        )
+        need(
+            _num(self.mu_drop_regrowth)
+            and math.isfinite(self.mu_drop_regrowth)
+            and (self.mu_drop_regrowth == 0 or self.mu_drop_regrowth >= 1),
+            "mu_drop_regrowth",
+            "expected 0 (off) or a finite number >= 1",
+        )
+        need(
+            _num(self.climb_wall_band)
+            and math.isfinite(self.climb_wall_band)
+            and 0 <= self.climb_wall_band < 1,
+            "climb_wall_band",
+            "expected a number in [0, 1) (a fraction of mu_min; 0: off)",
         )
         need(
             _num(self.mu_climb) and math.isfinite(self.mu_climb) and self.mu_climb >= 0,

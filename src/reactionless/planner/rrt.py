@@ -35,11 +35,18 @@ from reactionless.planner.result import (
 )
 from reactionless.planner.sampling import FeatureSampler
 from reactionless.planner.steering import faded_climb, filter_weak, view_velocity
-from reactionless.planner.tree import Tree, mu_drop, rate_growth
+from reactionless.planner.tree import Tree, drop_bound, mu_drop, rate_growth
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
 
-__all__ = ["ImageSpaceRRT", "Progress", "REJECTION_CAUSES", "faded_climb", "rate_growth"]
+__all__ = [
+    "ImageSpaceRRT",
+    "Progress",
+    "REJECTION_CAUSES",
+    "faded_climb",
+    "mu_drop",
+    "rate_growth",
+]
 
 
 def _plus(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
@@ -69,6 +76,7 @@ class ImageSpaceRRT:
         self.constraints = Constraints(system, self.options)
         self._law_evaluations = 0  # of the current plan() call
         self._view_used = False  # whether the last extension's view-keeping motion acted
+        self._slowed: set[int] = set()  # nodes whose step's bound drop_bound lowered (plan())
 
     def check(self, st: SystemState) -> str | None:
         """Name of the first violated constraint at an evaluated state, or ``None``."""
@@ -98,6 +106,7 @@ class ImageSpaceRRT:
         self._substeps: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]] = {}
         self._last: tuple[int, SystemState | None] = (-1, None)  # the last node added, its state
         self._viewed: set[int] = set()  # settling nodes whose step moved a corner off the border
+        self._slowed = set()
         t0 = time.perf_counter()
         o = self.options
         self._deadline = t0 + o.time_limit
@@ -260,7 +269,10 @@ class ImageSpaceRRT:
         faded out near the goal (so the plan still ends at rest)."""
         o = self.options
         return faded_climb(
-            self.system, st, self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval
+            self.system,
+            st,
+            *(self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval),
+            o.climb_wall_band,
         )
 
     def _view(self, st: SystemState) -> np.ndarray | None:
@@ -299,8 +311,10 @@ class ImageSpaceRRT:
         the border (option ``settle_view_band``): its self-motion joins the climb."""
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, gain or o.gain, o.beta, o.a_bound)
+        slowed = False
         if o.max_joint_rate > 0:
-            zdot = filter_weak(zdot, tree.J_r[p], S, self._rate_bound(tree, p, S), mode)
+            bound, slowed = self._bounds(tree, p, S)
+            zdot = filter_weak(zdot, tree.J_r[p], S, bound, mode)
         climb = tree.climb[p] if o.mu_climb > 0 else None
         at = self._climb if o.mu_climb > 0 else None
         self._view_used = False
@@ -309,7 +323,10 @@ class ImageSpaceRRT:
         step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S, climb, at)
         if not step.ok:
             return Extension(cause=step.cause)
-        return Extension(self._add(tree, p, zdot, step, S))
+        node = self._add(tree, p, zdot, step, S)
+        if slowed:
+            self._slowed.add(node)
+        return Extension(node)
 
     def _add(self, tree: Tree, p: int, zdot: np.ndarray, step: Step, S: np.ndarray) -> int:
         """Add the node a valid ``step`` from ``p`` with the feature rate ``zdot`` reached."""
@@ -330,17 +347,18 @@ class ImageSpaceRRT:
     def _rate_bound(self, tree: Tree, p: int, S: np.ndarray) -> float:
         """The weak-direction filter's bound for extensions from node ``p`` [rad/s]: option
         ``max_joint_rate`` lowered by the parent step's rate growth (``growth_exponent``), and
-        by ``limit / drop`` where the parent step lost a share ``drop`` of ``mu``'s margin above
-        ``mu_min`` larger than ``limit`` (:func:`mu_drop`, option ``mu_drop_limit``)."""
+        where ``mu`` falls fast (:func:`drop_bound`, options ``mu_drop_limit``,
+        ``mu_drop_regrowth``)."""
+        return self._bounds(tree, p, S)[0]
+
+    def _bounds(self, tree: Tree, p: int, S: np.ndarray) -> tuple[float, bool]:
+        """:meth:`_rate_bound` and whether :func:`drop_bound` lowered it (``mu_drop_regrowth``
+        then caps the next step's bound: such nodes are kept in ``_slowed``)."""
         o = self.options
         bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
-        if o.mu_drop_limit > 0:
-            drop = mu_drop(tree, p, o.mu_min)
-            if drop > o.mu_drop_limit:  # the parent step's joint rate, scaled to the limit
-                g = int(tree.parent[p])
-                rate = float(np.linalg.norm(tree.J_r[g] @ (tree.zdot[p] / S)))
-                bound = min(bound, rate * o.mu_drop_limit / drop)
-        return bound
+        slowed = p in self._slowed
+        drop = drop_bound(tree, p, S, o.mu_min, o.mu_drop_limit, o.mu_drop_regrowth, slowed)
+        return min(bound, drop), drop < bound
 
     def _goal_is_weak(self, tree: Tree, p: int, z_d: np.ndarray, S: np.ndarray) -> bool:
         """Whether settling's next step from ``p`` to ``z_d`` (eq. 3, ``settle_gain``) needs joint
@@ -535,7 +553,7 @@ class ImageSpaceRRT:
     ) -> PlanResult:
         settle = counters["settle"]
         traj = self._trajectory(tree, last, S, settle)
-        self._substeps, self._viewed, self._last = {}, set(), (-1, None)
+        self._substeps, self._viewed, self._slowed, self._last = {}, set(), set(), (-1, None)
         refined, estimate = 0, None
         if self.options.integrator == "rk4" and len(traj) > 1:
             estimate = path_drift(self.system.robot, traj)

@@ -136,6 +136,8 @@ def climb_velocity(
     mu_min: float,
     profile: str = "sign",
     evaluate: Callable[[np.ndarray], SystemState] | None = None,
+    wall_rate: float = 0.0,
+    wall_band: float = 0.0,
 ) -> np.ndarray:
     """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that raises the singularity index
     ``mu`` (eq. 9), to add to the reactionless velocity of an extension (option ``mu_climb``).
@@ -159,11 +161,19 @@ def climb_velocity(
 
     ``evaluate``: how the finite difference evaluates the system (default ``system.evaluate``;
     the planner passes one that counts law evaluations).
+
+    ``wall_rate`` [rad/s], ``wall_band`` (option ``climb_wall_band``): below ``(1 + wall_band)
+    mu_min`` the rate is at least ``wall_rate * min(1, ((1 + wall_band) mu_min - mu) / (wall_band
+    mu_min))`` (``rate`` may be faded near the goal, ``wall_rate`` is not): a robot settling at
+    the wall climbs off it and comes to rest near ``(1 + wall_band) mu_min``. Above that the
+    floor is 0, and far from the goal it never exceeds the band's own ramp.
     """
     nv = system.robot.nv
     mu = state.mu
     band = CLIMB_BAND * mu_min
-    if rate <= 0.0 or mu_min <= 0.0 or mu >= band:
+    wall = (1.0 + wall_band) * mu_min
+    walled = wall_rate > 0.0 and wall_band > 0.0 and mu < wall
+    if (rate <= 0.0 and not walled) or mu_min <= 0.0 or mu >= band:
         return np.zeros(nv)
     if profile == "smooth" and state.J1.shape[0] + 4 != state.J1.shape[1]:
         return np.zeros(nv)  # the self-motion is not one direction: no smooth choice of it
@@ -180,9 +190,12 @@ def climb_velocity(
     if not np.isfinite(grad) or grad == 0.0:
         return np.zeros(nv)
     x = (band - mu) / (band - mu_min)
+    scale = rate * min(1.0, x)
+    if walled:  # the floor near the wall, not faded near the goal
+        scale = max(scale, wall_rate * min(1.0, (wall - mu) / (wall - mu_min)))
     if profile == "smooth":
-        return (rate * min(1.0, x) * math.tanh(grad / (CLIMB_SLOPE * max(mu, 1e-300)))) * v
-    return (rate * min(1.0, x) * np.sign(grad)) * v
+        return (scale * math.tanh(grad / (CLIMB_SLOPE * max(mu, 1e-300)))) * v
+    return (scale * np.sign(grad)) * v
 
 
 #: Gain [1/s] of the view-keeping motion (:func:`view_velocity`): a corner's distance deficit
@@ -270,12 +283,15 @@ def faded_climb(
     mu_min: float,
     profile: str = "sign",
     evaluate: Callable[[np.ndarray], SystemState] | None = None,
+    wall_band: float = 0.0,
 ) -> np.ndarray | None:
     """The self-motion velocity (nv,) added to extensions from ``st`` (option ``mu_climb``),
     faded out within :data:`CLIMB_FADE` of the goal ``z_d`` [scaled px] (so the plan still ends
     at rest); ``None`` when the option is off. ``S``: the feature scale; ``mu_climb`` [rad/s],
     ``mu_min`` and ``profile`` (``climb_profile``) the options. The ``"smooth"`` profile fades
-    with :func:`smoothstep`, the ``"sign"`` one quadratically.
+    with :func:`smoothstep`, the ``"sign"`` one quadratically. ``wall_band`` (option
+    ``climb_wall_band``): within ``wall_band mu_min`` of ``mu_min`` the climb is not faded
+    (:func:`climb_velocity`'s floor at the rate ``mu_climb``).
     ``evaluate``: passed to :func:`climb_velocity`."""
     if mu_climb <= 0:
         return None
@@ -284,4 +300,4 @@ def faded_climb(
         rate = mu_climb * smoothstep(e / CLIMB_FADE)
     else:
         rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
-    return climb_velocity(system, st, rate, mu_min, profile, evaluate)
+    return climb_velocity(system, st, rate, mu_min, profile, evaluate, mu_climb, wall_band)

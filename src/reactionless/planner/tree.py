@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-__all__ = ["Tree", "BLOCK", "mu_drop", "rate_growth"]
+__all__ = ["Tree", "BLOCK", "mu_drop", "rate_growth", "drop_bound"]
 
 #: Nodes per payload block.
 BLOCK = 4096
@@ -207,3 +207,24 @@ def mu_drop(tree: Tree, p: int, mu_min: float) -> float:
     if drop <= 0.0:
         return 0.0
     return drop / margin if margin > 0.0 else math.inf
+
+
+def drop_bound(
+    tree: Tree, p: int, S: np.ndarray, mu_min: float, limit: float, regrowth: float, slowed: bool
+) -> float:
+    """The bound [rad/s] that ``mu``'s fall puts on the weak-direction filter for steps from node
+    ``p`` (``inf``: none). ``rate`` is the joint-rate norm of the step that made ``p``. Where that
+    step lost a share ``drop`` (:func:`mu_drop`) of the margin above ``mu_min`` larger than
+    ``limit`` (option ``mu_drop_limit``), ``rate limit / drop``; else, where that step was itself
+    ``slowed`` (its bound lowered by this function), ``rate regrowth`` (option
+    ``mu_drop_regrowth``, 0: no such cap): the rate recovers by a bounded factor per step."""
+    g = int(tree.parent[p])
+    if limit <= 0 or g < 0:
+        return math.inf
+    rate = float(np.linalg.norm(tree.J_r[g] @ (tree.zdot[p] / S)))
+    drop = mu_drop(tree, p, mu_min)
+    if drop > limit:  # the parent step's joint rate, scaled to the limit
+        return rate * limit / drop
+    if slowed and regrowth > 0:
+        return rate * regrowth
+    return math.inf
