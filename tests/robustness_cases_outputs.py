@@ -236,6 +236,14 @@ CASES: list[Case] = [
         needs_plan=True,
     ),
     Case(
+        "plan-climb-wall-band-null",
+        P,
+        "`meta.planner.climb_wall_band` = null (verify recomputes the climb with it)",
+        E + "plan.npz: meta.planner.climb_wall_band: expected a finite number",
+        meta_variant(lambda m: m["planner"].__setitem__("climb_wall_band", None)),
+        needs_plan=True,
+    ),
+    Case(
         "plan-collision-check-type",
         P,
         '`meta.planner.collision_check` = "yes"',

@@ -15,7 +15,7 @@ from reactionless.planner import ImageSpaceRRT, PlannerOptions
 from reactionless.planner.options import PRESETS
 from reactionless.planner.rrt import mu_drop
 from reactionless.planner.steering import CLIMB_BAND, climb_velocity, filter_weak, self_motion
-from reactionless.planner.tree import Tree
+from reactionless.planner.tree import Tree, drop_bound
 from reactionless.scenario import builtin_scenarios, load_scenario, scenario_from_dict
 from reactionless.verify import verify_plan
 from reactionless.vision import feature_scale
@@ -204,11 +204,12 @@ def test_mu_drop_limit_slows_the_chain_where_mu_falls_so_the_climb_can_act():
     0.03-0.1 rad/s of joint rate while mu falls 2.75e5 -> 1.05e5 in six steps, faster than the
     climb (which acts below 2 mu_min) can raise it: every chain stops at the wall 27-32 px away
     and 3,000 iterations end there. Slowing the next step by the share of the margin the last
-    one lost lets the climb turn the arms along the self-motion: 169-173 iterations (seeds
-    0-2). (Not in the default preset: random-joints then cannot settle, docs/planner.md.)"""
+    one lost lets the climb turn the arms along the self-motion: 178-182 iterations (seeds
+    0-2; random-joints then settles only with ``mu_drop_regrowth`` and ``climb_wall_band``)."""
     sc = load_scenario("hard/border-right")
     system = sc.system()
-    opts = replace(sc.options, max_iterations=600, mu_drop_limit=0.03)
+    opts = replace(sc.options, max_iterations=600)
+    assert opts.mu_drop_limit == 0.03  # the default preset's
     res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.outcome.status == "success", res.outcome.reason
     assert verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
@@ -216,6 +217,102 @@ def test_mu_drop_limit_slows_the_chain_where_mu_falls_so_the_climb_can_act():
         sc.q_init, sc.desired_features, seed=0
     )
     assert res0.outcome.status == "failure" and res0.stats.best_distance > 10.0
+
+
+def test_drop_bound_regrows_by_a_bounded_factor_after_a_slowed_step():
+    """After a step whose bound the mu-drop rule lowered, the next bound is at most
+    ``mu_drop_regrowth`` times that step's joint rate (not back at ``max_joint_rate``)."""
+    tree = Tree(2, 1, 1)
+    z, B = np.zeros(2), np.zeros((6, 2))
+    J = np.array([[3.0, 4.0]])  # joint rate per unit feature rate: |J zdot| = 5 |zdot|
+    S = np.ones(2)
+    tree.add(-1, z, z, np.zeros(1), J, B, 3e5)
+    tree.add(0, z, np.array([0.006, 0.008]), np.zeros(1), J, B, 2.9e5)  # rate 0.05, drop 0.053
+    tree.add(0, z, np.array([0.006, 0.008]), np.zeros(1), J, B, 3.1e5)  # rate 0.05, mu rose
+    assert drop_bound(tree, 1, S, 1e5, 0.03, 2.0, False) == pytest.approx(0.05 * 0.03 / (1 / 19))
+    assert drop_bound(tree, 2, S, 1e5, 0.03, 2.0, True) == pytest.approx(0.1)  # slowed: 2 x rate
+    assert drop_bound(tree, 2, S, 1e5, 0.03, 2.0, False) == np.inf  # not slowed: no cap
+    assert drop_bound(tree, 2, S, 1e5, 0.03, 0.0, True) == np.inf  # regrowth off
+    assert drop_bound(tree, 2, S, 1e5, 0.0, 2.0, True) == np.inf  # the rule off
+    assert drop_bound(tree, 0, S, 1e5, 0.03, 2.0, True) == np.inf  # the root
+
+
+@pytest.fixture(scope="module")
+def random_joints():
+    """random-joints seed 0 with its own options (the default preset), a 600-iteration budget,
+    at most 400 settling steps (it needs ~220) and the drift refinement off (it replays the same
+    path at 4x the evaluations): the scenario, the options and the result."""
+    sc = load_scenario("hard/random-joints")
+    opts = replace(sc.options, max_iterations=600, settle_max_steps=400, drift_tolerance=0.0)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    return sc, opts, res
+
+
+def test_bounded_regrowth_lets_a_weak_last_error_settle_at_the_wall(random_joints):
+    """random-joints reaches the radius at mu = 1.14e5 (103 iterations) with its last 0.13 px
+    along the weak directions: each 0.1 rad/s settling step loses ~4e3 of mu, the mu-drop rule
+    slows the next one, and after that slow step (which lost little) the bound jumped back to
+    0.1 rad/s: 0.1, 0.009, 0.1, 0.004 ... rad/s until mu_min stopped settling 0.13 px from the
+    goal. With the bound regrowing at most 2x per step it settles (with the climb at the wall)."""
+    sc, opts, res = random_joints
+    assert opts.mu_drop_regrowth == 2.0 and opts.mu_drop_limit > 0
+    assert res.outcome.status == "success", res.outcome.reason
+    assert res.stats.iterations < 150  # the first chain, not a longer search
+    off = replace(opts, mu_drop_regrowth=0.0)
+    res0 = ImageSpaceRRT(sc.system(), off).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res0.outcome.status == "unsettled" and "singularity" in res0.outcome.reason
+
+
+def test_wall_climb_is_not_faded_near_the_wall():
+    """Within ``climb_wall_band mu_min`` of mu_min the climb keeps a rate of ``mu_climb``
+    times the depth into that band even where the fade near the goal made it 0; above that
+    band, and far from the goal (the band's own ramp is larger there), nothing changes."""
+    sc = load_scenario("hard/mu-wall-depth")
+    system = sc.system()
+    st = system.evaluate(sc.q_init)
+    mu_min = st.mu / 1.05  # mu = 1.05 mu_min: half way into a 0.1 wall band
+    v = climb_velocity(system, st, 0.0, mu_min, "sign", None, 0.3, 0.1)
+    assert np.linalg.norm(v[6:]) == pytest.approx(0.15, rel=1e-9)
+    assert np.abs(v[3:6]).max() < 1e-12  # no base rotation: the self-motion
+    assert not climb_velocity(system, st, 0.0, mu_min, "sign", None, 0.3, 0.0).any()
+    assert not climb_velocity(system, st, 0.0, mu_min, "sign", None, 0.3, 0.04).any()
+    far = climb_velocity(system, st, 0.3, mu_min, "smooth")
+    assert np.array_equal(far, climb_velocity(system, st, 0.3, mu_min, "smooth", None, 0.3, 0.1))
+
+
+def test_wall_climb_settles_a_weak_last_error_at_the_wall(random_joints):
+    """random-joints with the bounded regrowth but the climb faded near the goal at the wall
+    too: settling creeps along mu = mu_min (the slowed steps cannot close the weak error and
+    the faded climb cannot raise mu) and does not come to rest within 400 steps (2,000: the
+    same); with the climb kept within 10 % of mu_min it settles in ~220 steps at mu = 1.5e5."""
+    sc, opts, res = random_joints
+    assert opts.climb_wall_band == 0.1
+    assert res.outcome.status == "success", res.outcome.reason
+    assert res.stats.settle_steps < 300 and res.trajectory.mu[-1] > 1.2e5
+    # verify recomputes the law with the plan's climb_wall_band
+    verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts))
+    assert next(c for c in verdict.checks if c.name == "integration_consistency").passed
+    off = replace(opts, climb_wall_band=0.0)
+    res0 = ImageSpaceRRT(sc.system(), off).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res0.outcome.status == "unsettled"
+
+
+def test_mu_drop_limit_settles_a_chain_that_arrives_at_the_wall():
+    """mu-wall-depth seed 2: the first goal-directed chain runs straight at the goal while mu
+    falls 2.5e5 -> 1.0024e5 (2,450 per step at the end, the climb at 0.15-0.2 rad/s cannot
+    stop it) and reaches the radius 0.97 px away with 240 of mu's margin left: the first
+    settling step crosses mu_min (``unsettled``; seeds 2-4 of session 4). Slowing where mu
+    falls fast, the chain arrives at mu ~ 1.1e5 (87 iterations) and the plan verifies."""
+    sc = load_scenario("hard/mu-wall-depth")
+    system = sc.system()
+    opts = replace(sc.options, max_iterations=600)
+    res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=2)
+    assert res.outcome.status == "success", res.outcome.reason
+    assert res.stats.iterations < 150 and res.stats.min_mu > 1.05e5
+    assert verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
+    off = replace(opts, mu_drop_limit=0.0)
+    res0 = ImageSpaceRRT(system, off).plan(sc.q_init, sc.desired_features, seed=2)
+    assert res0.outcome.status == "unsettled" and "singularity" in res0.outcome.reason
 
 
 # -- the executed motion of hard plans: growth bound, settling gain, counted evaluations ---------

@@ -25,6 +25,8 @@ CHANGES = {
     "settle_gain",
     "settle_brake",
     "mu_drop_limit",
+    "mu_drop_regrowth",
+    "climb_wall_band",
     "gain",
 }
 

@@ -24,7 +24,9 @@ ABLATIONS = (
     ("no_growth", "no growth bound (`growth_exponent = 0`)"),
     ("no_settle_gain", "settling at the gain (`settle_gain = 0`)"),
     ("no_brake", "no settling brake (`settle_brake = false`)"),
-    ("drop_limit", "added: mu-drop slowdown (`mu_drop_limit = 0.03`)"),
+    ("no_drop_limit", "no mu-drop slowdown (`mu_drop_limit = 0`)"),
+    ("no_regrowth", "no bounded regrowth (`mu_drop_regrowth = 0`)"),
+    ("no_wall_climb", "climb faded at the wall (`climb_wall_band = 0`)"),
     ("paper_gain", "paper gain (`gain = 0.4`)"),
     ("paper", "`paper` preset"),
 )

@@ -209,14 +209,8 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
             raise bad(k, "an object")
     planner = meta["planner"]
     # the options verify reads
-    for key in (
-        "mu_min",
-        "mu_climb",
-        "climb_wall_band",
-        "min_clearance",
-        "settle_view_band",
-        "image_margin",
-    ):
+    climb = ("mu_min", "mu_climb", "climb_wall_band")
+    for key in (*climb, "min_clearance", "settle_view_band", "image_margin"):
         if key in planner and not (is_num(planner[key]) and math.isfinite(planner[key])):
             raise bad(f"planner.{key}", "a finite number")
     if "min_clearance" in planner and planner["min_clearance"] < 0:
