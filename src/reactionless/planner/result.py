@@ -45,6 +45,17 @@ _SETTLING_INTERRUPTED = "settling interrupted"
 
 
 @dataclass(frozen=True)
+class Progress:
+    """Reported to the progress callback every ``progress_every`` iterations."""
+
+    iterations: int
+    nodes: int
+    best_distance: float
+    elapsed_s: float
+    max_iterations: int
+
+
+@dataclass(frozen=True)
 class Outcome:
     """``status`` is one of :data:`STATUSES`; ``reason`` says why. Only ``success`` is a
     success: an ``unsettled`` plan reaches the goal radius but does not end at rest."""
