@@ -96,9 +96,7 @@ def motion_clearance(
     W = speed_coefficients(cm)
     K = FIRST_SUBSAMPLES
     while True:
-        out = _at(
-            robot, cm, W, q0, joint_positions, joint_velocities, dt, joint_velocities_end, K
-        )
+        out = _at(robot, cm, W, q0, joint_positions, joint_velocities, dt, joint_velocities_end, K)
         if out.certified > 0 or out.sampled <= 0 or K >= MAX_SUBSAMPLES:
             return out
         K *= 2
