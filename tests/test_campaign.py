@@ -596,9 +596,8 @@ def test_the_shipped_montecarlo_and_drift_specs_load():
     assert {r.kind for r in mc.runs} == {"execute"} and len(mc.runs) == 40
     assert {dict(r.flight)["closed_loop"] for r in mc.runs} == {False, True}
     drift = load_spec(Path(str(folder / "executed_drift.toml")))
-    assert drift.verify and len(drift.runs) == 14 * 20
-    # every shipped top-level scenario but collision-plate (~7,000 iterations a plan; the
-    # hard suite's drift is in docs/hard.md)
+    assert drift.verify and len(drift.runs) == 15 * 20
+    # every shipped top-level scenario (the hard suite's drift is in docs/hard.md)
     from reactionless.scenario import builtin_scenarios
 
-    assert {r.scenario for r in drift.runs} == set(builtin_scenarios()) - {"collision-plate"}
+    assert {r.scenario for r in drift.runs} == set(builtin_scenarios())
