@@ -356,10 +356,13 @@ def test_settle_brake_brings_a_weak_last_error_to_rest():
     """depth-recede reaches the radius in 134 iterations with mu = 1.9e5; the error left
     (0.09 px at settling's 10th step) lies along the weak directions, which the filter closes
     at its 0.1 rad/s bound: the arms keep moving and mu falls to mu_min 0.023 px from the goal
-    (``unsettled``). Braking there brings the robot to rest within ``settle_error``."""
+    (``unsettled``). Braking there brings the robot to rest within ``settle_error``. The
+    mu-drop rules of the default preset (``mu_drop_limit`` and the two beside it) keep mu off
+    the bound here too, so they are off to isolate the brake."""
     sc = load_scenario("hard/depth-recede")
     system = sc.system()
-    opts = replace(sc.options, max_iterations=600)
+    drop_off = dict(mu_drop_limit=0.0, mu_drop_regrowth=0.0, climb_wall_band=0.0)
+    opts = replace(sc.options, max_iterations=600, **drop_off)
     assert opts.settle_brake
     res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.outcome.status == "success", res.outcome.reason
