@@ -132,10 +132,9 @@ class PlannerOptions:
             bound is multiplied by ``mu_drop_limit / drop``: the chain slows where ``mu`` falls
             fast, so that the self-motion climb (``mu_climb``) acts before the wall
             (border-right: ``mu`` fell 2.75e5 -> 1.05e5 in six steps and every chain stopped
-            there). Needs ``max_joint_rate > 0``; 0 disables it (both presets: at 0.03 it
-            solves border-right but random-joints then reaches the radius at mu = 1.15e5 and
-            cannot settle, unless with ``mu_drop_regrowth`` and ``climb_wall_band``; 0.03 in
-            ``default``, docs/planner.md).
+            there). Needs ``max_joint_rate > 0``; 0 disables it (``paper``). 0.03 in
+            ``default``, with ``mu_drop_regrowth`` and ``climb_wall_band``: without them
+            random-joints reaches the radius at mu = 1.15e5 and cannot settle (docs/planner.md).
         mu_drop_regrowth: after a step whose bound ``mu_drop_limit`` (or this rule) lowered,
             the filter's bound for the next step is at most this factor times that step's joint
             rate: the rate recovers gradually, as an ODE solver's step grows by a bounded factor
