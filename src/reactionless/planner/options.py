@@ -154,6 +154,13 @@ class PlannerOptions:
             ``s_d`` (the local planner of eq. 3 with ``s_r = s_d``) for at most this many steps,
             while each step brings the tree closer to the goal (RRT-Connect's greedy "connect";
             every step counts as an iteration). 0 disables it (the paper).
+        connect_repeat_radius: [rad] a connect chain that ended short of the goal radius is
+            remembered (the joint angles of its nodes, per chain mode); a later chain of the
+            same mode does not start from, and stops at, a node whose joint angles are within
+            this distance (Euclidean norm over all joints) of a remembered node: the chain is a
+            deterministic flow, so it would repeat the one that failed, and the iterations go
+            to random extensions instead (:mod:`reactionless.planner.chains`; depth-opposite
+            spent 2,990 of 3,000 iterations on ten such repeats). 0 disables it (both presets).
         mu_climb: rate [rad/s] of the self-motion that raises ``mu`` (the one joint direction
             that changes neither the image nor the base attitude;
             :func:`reactionless.planner.steering.climb_velocity`), added to every extension
@@ -222,6 +229,7 @@ class PlannerOptions:
     max_joint_rate: float = 0.0
     growth_exponent: float = 0.0
     connect_steps: int = 0
+    connect_repeat_radius: float = 0.0
     mu_drop_limit: float = 0.0
     mu_drop_regrowth: float = 0.0
     climb_wall_band: float = 0.0
@@ -390,6 +398,13 @@ class PlannerOptions:
             _is_int(self.connect_steps) and self.connect_steps >= 0,
             "connect_steps",
             "expected an integer >= 0",
+        )
+        need(
+            _num(self.connect_repeat_radius)
+            and math.isfinite(self.connect_repeat_radius)
+            and self.connect_repeat_radius >= 0,
+            "connect_repeat_radius",
+            "expected a finite number >= 0 [rad] (0: off)",
         )
         need(
             _num(self.drift_tolerance)

@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from reactionless.errors import ReactionlessError
+from reactionless.planner.chains import ChainMemory
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import ParentSelector
 from reactionless.planner.extension import Extension, Step, integrate_step
@@ -106,6 +107,7 @@ class ImageSpaceRRT:
         self._last: tuple[int, SystemState | None] = (-1, None)  # the last node added, its state
         self._viewed: set[int] = set()  # settling nodes whose step moved a corner off the border
         self._slowed = set()
+        self._chains = ChainMemory(self.options.connect_repeat_radius, self.system.robot.n_joints)
         t0 = time.perf_counter()
         o = self.options
         self._deadline = t0 + o.time_limit
@@ -390,9 +392,12 @@ class ImageSpaceRRT:
         limit = self.options.goal_extensions_per_node
         used = 0
         first = True
+        start, n0 = node, tree.size  # the chain: start, then the nodes from n0 on
         while used < steps and d >= self.options.radius:
             # the start node may host one chain per mode; chain nodes one goal extension each
             if not first and limit > 0 and tree.goal_ext[node] >= limit:
+                break
+            if self._chains.repeats(tree.q[node], mode):  # it would repeat a chain that failed
                 break
             if self._budget_cut():
                 break
@@ -407,6 +412,8 @@ class ImageSpaceRRT:
             if d_new >= d:  # kept in the tree, but the chain stops
                 break
             node, d = ext.node, d_new
+        if d >= self.options.radius and self._chains.active:  # connect_repeat_radius
+            self._chains.record(tree.q[[start, *range(n0, tree.size)]], mode)
         return node, d, used
 
     def _settle(
