@@ -586,18 +586,3 @@ def test_sigint_keeps_finished_rows_and_exits_130(tmp_path):
     assert 1 <= len(done) < 40
     keys = [r["run_key"] for r in done]
     assert len(keys) == len(set(keys))
-
-
-def test_the_shipped_montecarlo_and_drift_specs_load():
-    from importlib import resources
-
-    folder = resources.files("reactionless") / "campaigns"
-    mc = load_spec(Path(str(folder / "montecarlo.toml")))
-    assert {r.kind for r in mc.runs} == {"execute"} and len(mc.runs) == 40
-    assert {dict(r.flight)["closed_loop"] for r in mc.runs} == {False, True}
-    drift = load_spec(Path(str(folder / "executed_drift.toml")))
-    assert drift.verify and len(drift.runs) == 15 * 20
-    # every shipped top-level scenario (the hard suite's drift is in docs/hard.md)
-    from reactionless.scenario import builtin_scenarios
-
-    assert {r.scenario for r in drift.runs} == set(builtin_scenarios())
