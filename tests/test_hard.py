@@ -13,9 +13,8 @@ from reactionless.errors import OptionsError, ScenarioError
 from reactionless.planfile import PlanFile
 from reactionless.planner import ImageSpaceRRT, PlannerOptions
 from reactionless.planner.options import PRESETS
-from reactionless.planner.rrt import mu_drop
 from reactionless.planner.steering import CLIMB_BAND, climb_velocity, filter_weak, self_motion
-from reactionless.planner.tree import Tree, drop_bound
+from reactionless.planner.tree import Tree, drop_bound, mu_drop
 from reactionless.scenario import builtin_scenarios, load_scenario, scenario_from_dict
 from reactionless.verify import verify_plan
 from reactionless.vision import feature_scale

@@ -390,8 +390,7 @@ def plan_ompl(system, options, q_init, s_d, seed: int, settings: OmplSettings):
     exact solution) and return a :class:`PlanResult` (its ``stats.wall_time_s``: the time to
     the first solution, or the budget). OMPL's RNG is seeded with ``seed + 1`` (OMPL turns a
     seed 0 into 1): in a fresh process, before any random number (docs/campaigns.md)."""
-    from reactionless.planner.result import Outcome, PlanResult, PlanStats
-    from reactionless.planner.rrt import REJECTION_CAUSES
+    from reactionless.planner.result import REJECTION_CAUSES, Outcome, PlanResult, PlanStats
 
     ob, oc, ou = need_ompl()
     ou.setLogLevel(ou.LOG_NONE)

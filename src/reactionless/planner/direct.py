@@ -26,8 +26,14 @@ from reactionless.errors import ConfigurationError, OptionsError, ReactionlessEr
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.extension import integrate_step
 from reactionless.planner.options import PlannerOptions
-from reactionless.planner.result import Outcome, PlanResult, PlanStats, Trajectory, Violation
-from reactionless.planner.rrt import REJECTION_CAUSES
+from reactionless.planner.result import (
+    REJECTION_CAUSES,
+    Outcome,
+    PlanResult,
+    PlanStats,
+    Trajectory,
+    Violation,
+)
 from reactionless.servo import EyeInHandSystem, SystemState
 from reactionless.vision import feature_scale
 

@@ -41,7 +41,7 @@ from reactionless.planner.steering import (
     filter_weak,
     view_velocity,
 )
-from reactionless.planner.tree import Tree, drop_bound, mu_drop, rate_growth
+from reactionless.planner.tree import Tree, drop_bound, rate_growth
 from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
 from reactionless.vision import feature_scale
 
@@ -50,7 +50,6 @@ __all__ = [
     "Progress",
     "REJECTION_CAUSES",
     "faded_climb",
-    "mu_drop",
     "rate_growth",
 ]
 
