@@ -231,6 +231,30 @@ def test_a_replay_that_cannot_settle_keeps_the_original_path(refined, symmetric,
     assert np.array_equal(res.trajectory.q, off.trajectory.q)
 
 
+def test_an_unsettled_path_is_refined_too(symmetric, monkeypatch):
+    """An ``unsettled`` plan (goal radius reached, settling stopped early: here never at rest,
+    within 2 settling steps) is the best partial result a user gets: it is refined like a
+    successful one, and a replay whose settling stops early too is taken."""
+    sc = symmetric
+    monkeypatch.setattr(ImageSpaceRRT, "_at_rest", lambda self, *args: False)
+    opts = PlannerOptions.from_preset(
+        "default", drift_tolerance=1e-30, drift_max_substeps=4, settle_max_steps=2
+    )
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    off = ImageSpaceRRT(sc.system(), replace(opts, drift_tolerance=0.0)).plan(
+        sc.q_init, sc.desired_features, seed=0
+    )
+    assert res.outcome.status == off.outcome.status == "unsettled"
+    assert "settling step limit" in res.outcome.reason
+    assert res.stats.refined_substeps == 4
+    assert res.stats.estimated_drift_rad < off.stats.estimated_drift_rad
+    # the same path at twice the samples (to the integration error), then the replay's own
+    # settling steps (at most settle_max_steps, 4 samples each)
+    n = len(off.trajectory)
+    assert 0 <= len(res.trajectory) - (2 * n - 1) <= 4 * 2
+    assert np.abs(res.trajectory.q[: 2 * n - 1 : 2] - off.trajectory.q).max() < 1e-6
+
+
 def test_a_stop_asked_for_during_a_replay_keeps_the_found_path(refined, symmetric):
     """``should_stop`` is asked by the replays too: a stop asked for after the search (here:
     on the first call past those the unrefined search makes) keeps the found path."""

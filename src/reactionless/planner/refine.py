@@ -7,7 +7,7 @@ and the base rotation that motion executes is fourth order in the sample interva
 motion bends on the scale of the step (near the singularity bound: ``near-singularity`` seed 0,
 ``mu`` 1.1e5-1.7e5 against ``mu_min`` 1e5) a few intervals rotate the base by 1e-9-1e-8 rad.
 
-Like an ODE solver's tolerance: after a path is found (and settled),
+Like an ODE solver's tolerance: after a path is found (and settled, or `unsettled`),
 
 1. :func:`path_drift` estimates the executed attitude drift of its samples:
    ``max_k |sum_{i <= k} d_i|`` with ``d_i`` the base rotation of interval ``i``
@@ -100,7 +100,9 @@ def refine_path(
     return (*best, note)
 
 
-def replay_path(rrt: Any, tree: Tree, path: np.ndarray, S: np.ndarray, settle: int, n: int):
+def replay_path(
+    rrt: Any, tree: Tree, path: np.ndarray, S: np.ndarray, settle: int, n: int, settled: bool
+):
     """Step 2 of the module docstring for the planner ``rrt`` (an
     :class:`~reactionless.planner.rrt.ImageSpaceRRT` that has just found ``path``, node indices
     from the root, whose last ``settle`` edges are settling): re-integrate it with ``n``
@@ -108,8 +110,11 @@ def replay_path(rrt: Any, tree: Tree, path: np.ndarray, S: np.ndarray, settle: i
     planner's own step and node bookkeeping (every constraint, the climb at every substep, the
     view-keeping motion on the settling edges as its ``_settle`` adds it, law evaluations
     counted), as a temporary branch of the tree; then settle on from its end while it is not
-    at rest, within the plan's budget. Returns the trajectory, its extra settling steps and
-    ``""``, or ``None``, 0 and why. The tree and the planner are left as they were."""
+    at rest, within the plan's budget. ``settled``: the found path ends at rest (status
+    ``success``); for an ``unsettled`` one (the best partial result) a replay whose settling
+    stops early too is taken when it ends within the goal radius. Returns the trajectory, its
+    extra settling steps and ``""``, or ``None``, 0 and why. The tree and the planner are left
+    as they were."""
     o, size, viewed = rrt.options, tree.size, rrt._viewed
     rrt.options, rrt._substeps, rrt._viewed = replace(o, substeps=n), {}, set()
     first_settle = len(path) - settle  # index in path of the first settling edge's end
@@ -137,7 +142,9 @@ def replay_path(rrt: Any, tree: Tree, path: np.ndarray, S: np.ndarray, settle: i
             node, st = rrt._add(tree, node, zdot, step, S), step.end.state
         if not why and o.settle:
             node, why = rrt._settle(tree, node, rrt._z_d, S, counters)
-        elif not why and float(np.linalg.norm(tree.z[node] - rrt._z_d)) >= o.radius:
+            if why and not settled and "interrupted" not in why and _within(rrt, tree, node):
+                why = ""  # stopped early like the found path's own settling
+        elif not why and not _within(rrt, tree, node):
             why = "ends outside the goal radius"
         if why:
             return None, 0, f"the replay at {n} substeps: {why}"
@@ -146,3 +153,8 @@ def replay_path(rrt: Any, tree: Tree, path: np.ndarray, S: np.ndarray, settle: i
     finally:
         rrt.options, rrt._substeps, rrt._viewed, rrt._last = o, {}, viewed, (-1, None)
         tree.size = size
+
+
+def _within(rrt: Any, tree: Tree, node: int) -> bool:
+    """Whether ``node``'s features are within the goal radius (option ``radius``)."""
+    return float(np.linalg.norm(tree.z[node] - rrt._z_d)) < rrt.options.radius

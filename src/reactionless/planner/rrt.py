@@ -549,12 +549,12 @@ class ImageSpaceRRT:
             v_end=np.array(ves),
         )
 
-    def _refine(self, tree: Tree, last: int, S: np.ndarray, settle: int, traj, estimate):
-        """The drift refinement of a successful path (option ``drift_tolerance``,
-        :func:`reactionless.planner.refine.refine_path`), replaying with this planner's own
-        step (:func:`reactionless.planner.refine.replay_path`)."""
+    def _refine(self, tree: Tree, last: int, S: np.ndarray, settle: int, traj, estimate, ok):
+        """The drift refinement of a successful (``ok``) or unsettled path (option
+        ``drift_tolerance``, :func:`reactionless.planner.refine.refine_path`), replaying with
+        this planner's own step (:func:`reactionless.planner.refine.replay_path`)."""
         path = tree.path_to(last)
-        replay = lambda n: replay_path(self, tree, path, S, settle, n)  # noqa: E731
+        replay = lambda n: replay_path(self, tree, path, S, settle, n, ok)  # noqa: E731
         return refine_path(self.options, traj, estimate, self.system.robot, replay)
 
     def _result(
@@ -567,11 +567,11 @@ class ImageSpaceRRT:
         refined, estimate = 0, None
         if self.options.integrator == "rk4" and len(traj) > 1:
             estimate = path_drift(self.system.robot, traj)
-            if outcome.status == "success":
+            if outcome.status in ("success", "unsettled"):
                 # settle_steps stays the search's (tree nodes); a replay's own settling steps
                 # are in the trajectory's settle_from
                 traj, refined, estimate, _, note = self._refine(
-                    tree, last, S, settle, traj, estimate
+                    tree, last, S, settle, traj, estimate, outcome.status == "success"
                 )
                 if note:
                     outcome = Outcome(outcome.status, f"{outcome.reason}; {note}")
