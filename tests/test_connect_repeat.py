@@ -12,7 +12,6 @@ import pytest
 from reactionless.errors import OptionsError
 from reactionless.planner import ImageSpaceRRT, PlannerOptions
 from reactionless.planner.chains import ChainMemory
-from reactionless.planner.options import PRESETS
 from reactionless.scenario import load_scenario
 
 
@@ -36,9 +35,9 @@ def test_memory_matches_within_the_radius_per_mode_and_only_when_on():
     assert off.size("filter") == 0 and not off.repeats(q[0], "filter")
 
 
-def test_option_is_validated_and_off_in_both_presets():
-    for name in PRESETS:
-        assert PlannerOptions.from_preset(name).connect_repeat_radius == 0.0
+def test_option_is_validated_on_in_default_and_off_in_paper():
+    assert PlannerOptions.from_preset("default").connect_repeat_radius == 0.05
+    assert PlannerOptions.from_preset("paper").connect_repeat_radius == 0.0
     assert PlannerOptions(connect_repeat_radius=0.05).connect_repeat_radius == 0.05
     for bad in (-0.1, float("inf"), float("nan"), "0.1", True):
         with pytest.raises(OptionsError, match="connect_repeat_radius"):
@@ -67,7 +66,7 @@ def test_chains_that_would_repeat_a_failed_one_are_not_run(monkeypatch):
     iterations go to random extensions (500 iterations: 2 random extensions without the rule,
     30 with it)."""
     sc = load_scenario("hard/depth-opposite")
-    opts = replace(sc.options, max_iterations=500, settle=False)
+    opts = replace(sc.options, max_iterations=500, settle=False, connect_repeat_radius=0.0)
     off, calls_off = _chain_steps(monkeypatch, opts, sc, 1)
     on, calls_on = _chain_steps(monkeypatch, replace(opts, connect_repeat_radius=0.05), sc, 1)
     assert off.outcome.status == on.outcome.status == "failure"

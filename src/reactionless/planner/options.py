@@ -32,6 +32,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "mu_drop_limit": 0.03,
         "mu_drop_regrowth": 2.0,
         "climb_wall_band": 0.1,
+        "connect_repeat_radius": 0.05,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
 }
