@@ -29,6 +29,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "growth_exponent": 0.5,
         "settle_gain": 2.0,
         "settle_brake": True,
+        "settle_retries": 3,
         "mu_drop_limit": 0.03,
         "mu_drop_regrowth": 2.0,
         "climb_wall_band": 0.1,
@@ -116,6 +117,14 @@ class PlannerOptions:
             0.087 px, instead of settling stopped at ``mu_min`` 0.023 px away). It waits until
             the faded climb moves every arm at less than half ``settle_joint_velocity`` (the
             climb does not brake). Needs ``max_joint_rate > 0``; false: the paper.
+        settle_retries: how many goal nodes whose settling stops early at a constraint (or
+            at ``settle_max_steps``) the search discards and goes on from
+            (:mod:`reactionless.planner.goals`: their nodes are never parents again and count
+            as an unsuccessful connect chain for ``connect_repeat_radius``); when the budget
+            runs out the attempt that ended nearest the goal is the result (``unsettled``).
+            ``hard/depth-opposite`` seeds 7 and 11 reached the radius on a branch whose
+            settling ends at arm 1's roll-joint limit. 0: the first goal node ends the search
+            (the paper; ``default``: 3).
         max_joint_rate: bound of the weak-direction filter of the feature velocity
             (:func:`reactionless.planner.steering.filter_weak`) [rad/s]: when the reactionless
             law would need a joint-rate norm above it, the components of the feature velocity
@@ -227,6 +236,7 @@ class PlannerOptions:
     settle_gain: float = 0.0
     settle_view_band: float = 2.0
     settle_brake: bool = False
+    settle_retries: int = 0
     max_joint_rate: float = 0.0
     growth_exponent: float = 0.0
     connect_steps: int = 0
@@ -394,6 +404,11 @@ class PlannerOptions:
             and self.clearance_climb >= 0,
             "clearance_climb",
             "expected a finite number >= 0 [m] (0: off)",
+        )
+        need(
+            _is_int(self.settle_retries) and self.settle_retries >= 0,
+            "settle_retries",
+            "expected an integer >= 0 (0: off)",
         )
         need(
             _is_int(self.connect_steps) and self.connect_steps >= 0,

@@ -22,6 +22,7 @@ from reactionless.planner.chains import ChainMemory
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import ParentSelector
 from reactionless.planner.extension import Extension, Step, integrate_step
+from reactionless.planner.goals import SettleRetry
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.refine import path_drift, refine_path, replay_path
@@ -39,6 +40,7 @@ from reactionless.planner.steering import (
     clearance_velocity,
     faded_climb,
     filter_weak,
+    plus,
     view_velocity,
 )
 from reactionless.planner.tree import Tree, drop_bound, rate_growth
@@ -52,13 +54,6 @@ __all__ = [
     "faded_climb",
     "rate_growth",
 ]
-
-
-def _plus(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
-    """``a + b`` where ``None`` is zero (and ``None + None`` is ``None``)."""
-    if a is None or b is None:
-        return b if a is None else a
-    return a + b
 
 
 class ImageSpaceRRT:
@@ -175,7 +170,7 @@ class ImageSpaceRRT:
         selector = ParentSelector()
         limit_goal = o.goal_extensions_per_node
         it = 0
-        goal_node = -1
+        goal_node, retry = -1, SettleRetry(o.settle_retries)
         outcome: Outcome | None = None
         while True:
             if it >= o.max_iterations:
@@ -201,7 +196,8 @@ class ImageSpaceRRT:
             else:
                 z_r = S * sampler.sample(rng)
             n = tree.size
-            exclude = tree.goal_ext >= limit_goal if (goal and limit_goal > 0) else None
+            goal_mask = tree.goal_ext >= limit_goal if (goal and limit_goal > 0) else None
+            exclude = retry.exclude(tree, goal_mask)  # and discarded goal attempts
             choice = selector.select(tree, n, z_r, cos_alpha, exclude)
             if choice.root_only:
                 counters["root_only"] += 1
@@ -234,13 +230,14 @@ class ImageSpaceRRT:
             if d < best_d:
                 best, best_d = node, d
             if d < o.radius:
-                goal_node = node
-                break
+                settled = self._settle(tree, node, z_d, S, counters) if o.settle else (node, "")
+                if retry.ends(self, tree, n, node, settled, counters, it):  # settle_retries
+                    goal_node, (last, note), it_goal = node, settled, it
+                    break
+        if goal_node < 0 and retry.fallback is not None:  # the attempt that ended nearest
+            goal_node, last, note, it_goal = retry.restore(counters)
         if goal_node >= 0:
-            last, note = goal_node, ""
-            if o.settle:
-                last, note = self._settle(tree, goal_node, z_d, S, counters)
-            return finish(Outcome.goal_reached(it, note), last, it)
+            return finish(Outcome.goal_reached(it_goal, note), last, it)
         assert outcome is not None
         return finish(outcome, best, it)
 
@@ -279,7 +276,7 @@ class ImageSpaceRRT:
         clear = clearance_velocity(
             self.constraints.collision, st, self._S, self._z_d, o.clearance_climb, o.min_clearance
         )
-        v = _plus(mu, clear)
+        v = plus(mu, clear)
         self._climb_at = (st, v)
         return v
 
@@ -296,7 +293,7 @@ class ImageSpaceRRT:
     def _settle_extra(self, st: SystemState) -> np.ndarray | None:
         """The velocity added to the law at a state of a settling step: climb plus view."""
         climb = self._climb(st) if self._climbs else None
-        return _plus(climb, self._view(st))
+        return plus(climb, self._view(st))
 
     def _eval(self, q: np.ndarray) -> SystemState:
         """``system.evaluate``, counted in ``law_evaluations`` (the climb's finite difference)."""
@@ -327,7 +324,7 @@ class ImageSpaceRRT:
         at = self._climb if self._climbs else None
         self._view_used = False
         if view is not None:
-            climb, at = _plus(climb, self._view(view)), self._settle_extra
+            climb, at = plus(climb, self._view(view)), self._settle_extra
         step = self._step(tree.q[p], tree.J_r[p], tree.B_r[p], zdot / S, tree.z[p] / S, climb, at)
         if not step.ok:
             return Extension(cause=step.cause)

@@ -63,7 +63,16 @@ __all__ = [
     "clearance_velocity",
     "CLEARANCE_GAIN",
     "CLEARANCE_RATE",
+    "plus",
 ]
+
+
+def plus(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
+    """``a + b`` where ``None`` is zero (and ``None + None`` is ``None``): how the planner adds
+    the self-motion velocities (climbs, view keeping) to one another."""
+    if a is None or b is None:
+        return b if a is None else a
+    return a + b
 
 
 def filter_weak(
