@@ -293,7 +293,7 @@ def test_wall_climb_settles_a_weak_last_error_at_the_wall(random_joints):
     # verify recomputes the law with the plan's climb_wall_band
     verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts))
     assert next(c for c in verdict.checks if c.name == "integration_consistency").passed
-    off = replace(opts, climb_wall_band=0.0)
+    off = replace(opts, climb_wall_band=0.0, settle_retries=0)  # the rule alone
     res0 = ImageSpaceRRT(sc.system(), off).plan(sc.q_init, sc.desired_features, seed=0)
     assert res0.outcome.status == "unsettled"
 
@@ -311,7 +311,8 @@ def test_mu_drop_limit_settles_a_chain_that_arrives_at_the_wall():
     assert res.outcome.status == "success", res.outcome.reason
     assert res.stats.iterations < 150 and res.stats.min_mu > 1.05e5
     assert verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts)).passed
-    off = replace(opts, mu_drop_limit=0.0)
+    # the rule alone: without retries (settle_retries) the first goal node ends the search
+    off = replace(opts, mu_drop_limit=0.0, settle_retries=0)
     res0 = ImageSpaceRRT(system, off).plan(sc.q_init, sc.desired_features, seed=2)
     assert res0.outcome.status == "unsettled" and "singularity" in res0.outcome.reason
 
@@ -359,10 +360,11 @@ def test_settle_brake_brings_a_weak_last_error_to_rest():
     at its 0.1 rad/s bound: the arms keep moving and mu falls to mu_min 0.023 px from the goal
     (``unsettled``). Braking there brings the robot to rest within ``settle_error``. The
     mu-drop rules of the default preset (``mu_drop_limit`` and the two beside it) keep mu off
-    the bound here too, so they are off to isolate the brake."""
+    the bound here too, so they are off to isolate the brake, and so are retries of a goal
+    whose settling fails (``settle_retries``)."""
     sc = load_scenario("hard/depth-recede")
     system = sc.system()
-    drop_off = dict(mu_drop_limit=0.0, mu_drop_regrowth=0.0, climb_wall_band=0.0)
+    drop_off = dict(mu_drop_limit=0.0, mu_drop_regrowth=0.0, climb_wall_band=0.0, settle_retries=0)
     opts = replace(sc.options, max_iterations=600, **drop_off)
     assert opts.settle_brake
     res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)

@@ -28,6 +28,7 @@ CHANGES = {
     "mu_drop_regrowth",
     "climb_wall_band",
     "connect_repeat_radius",
+    "settle_retries",
     "gain",
 }
 

@@ -6,16 +6,21 @@ parents again, and when the budget runs out the attempt is still the result (``u
 from __future__ import annotations
 
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from reactionless.errors import OptionsError
 from reactionless.planner import ImageSpaceRRT, PlannerOptions
-from reactionless.planner.goals import retryable
+from reactionless.planner.chains import ChainMemory
+from reactionless.planner.criteria import ParentSelector
+from reactionless.planner.goals import SettleRetry, retryable
+from reactionless.planner.tree import Tree
 from reactionless.scenario import load_scenario
 
 NOTE = "settling stopped by the joint limit constraint"
+_SETTLE, _SELECT = ImageSpaceRRT._settle, ParentSelector.select  # before any monkeypatch
 
 
 def test_option_is_validated_on_in_default_and_off_in_paper():
@@ -33,13 +38,38 @@ def test_only_constraint_and_step_limit_stops_are_retried():
         assert not retryable(note)
 
 
+def test_a_discarded_attempt_is_excluded_remembered_and_its_steps_taken_back():
+    tree = Tree(2, 3, 2)
+    for i in range(5):  # a chain 0 - 1 - 2 - 3 - 4; this iteration began at node 2
+        tree.add(i - 1, np.array([5.0 - i, 0.0]), np.zeros(2), np.full(3, 0.1 * i), *_maps())
+    rrt = SimpleNamespace(_z_d=np.zeros(2), _chains=ChainMemory(0.05, 2))
+    retry, counters = SettleRetry(1), {"settle": 2}
+    assert retry.exclude(tree, None) is None  # nothing discarded: the selection as before
+    assert not retry.ends(rrt, tree, 2, 3, (4, NOTE), counters, 17)
+    assert counters["settle"] == 0 and retry.left == 0
+    np.testing.assert_array_equal(retry.exclude(tree, None), [0, 0, 1, 1, 1])
+    goal_mask = np.array([1, 0, 0, 0, 0, 0], dtype=bool)  # the goal-extension limit
+    np.testing.assert_array_equal(retry.exclude(tree, goal_mask), [1, 0, 1, 1, 1, 0])
+    assert not goal_mask[2:].any()  # the caller's mask is not changed
+    assert rrt._chains.size("filter") == rrt._chains.size("scale") == 3
+    assert rrt._chains.repeats(np.full(3, 0.3), "scale")
+    assert retry.restore(counters) == (3, 4, NOTE, 17) and counters["settle"] == 2
+    # no retries left, or a stop at the budget: the search ends
+    assert retry.ends(rrt, tree, 2, 3, (4, NOTE), counters, 18)
+    assert SettleRetry(2).ends(rrt, tree, 2, 3, (4, "settling interrupted"), counters, 18)
+
+
+def _maps():
+    return np.zeros((2, 2)), np.zeros((6, 2)), 1.0
+
+
 def _plan(monkeypatch, opts, fail: int):
     """Plan hard/roll15-one-orientation seed 0 with the first ``fail`` settlings reported as
     stopped by the joint limit (each settles for real first: its nodes are in the tree).
     Returns the result, the tree and the attempts: (goal node, last node, tree size before)."""
     sc = load_scenario("hard/roll15-one-orientation")
     attempts = []
-    original = ImageSpaceRRT._settle
+    original = _SETTLE
 
     def spy(self, tree, node, z_d, S, counters):
         size = tree.size
@@ -48,6 +78,17 @@ def _plan(monkeypatch, opts, fail: int):
         return (last, NOTE) if len(attempts) <= fail else (last, note)
 
     monkeypatch.setattr(ImageSpaceRRT, "_settle", spy)
+    select = _SELECT
+
+    def selected(self, tree, n, z_r, cos_alpha, exclude=None):  # never a discarded node
+        choice = select(self, tree, n, z_r, cos_alpha, exclude)
+        for goal, last, size, _ in attempts[:fail]:
+            dead = [goal, *range(size, last + 1)]
+            assert exclude is not None and exclude[dead].all()
+            assert choice.node not in dead
+        return choice
+
+    monkeypatch.setattr(ParentSelector, "select", selected)
     planner = ImageSpaceRRT(sc.system(), opts)
     res = planner.plan(sc.q_init, sc.desired_features, seed=0)
     return res, attempts
