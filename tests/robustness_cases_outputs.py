@@ -244,6 +244,14 @@ CASES: list[Case] = [
         needs_plan=True,
     ),
     Case(
+        "plan-clearance-home-share-range",
+        P,
+        "`meta.planner.clearance_home_share` = 2 (verify recomputes the clearance climb with it)",
+        E + "plan.npz: meta.planner.clearance_home_share: expected a number in [0, 1]",
+        meta_variant(lambda m: m["planner"].__setitem__("clearance_home_share", 2)),
+        needs_plan=True,
+    ),
+    Case(
         "plan-climb-wall-band-null",
         P,
         "`meta.planner.climb_wall_band` = null (verify recomputes the climb with it)",

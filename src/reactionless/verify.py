@@ -310,7 +310,8 @@ def _law_consistency(
     feature rate, and the stored start and end joint rates against ``J_r s_dot`` at ``q[i-1]``
     and ``q[i]`` (eq. 7), the planner's self-motion climb (options ``mu_climb``,
     ``climb_profile``, ``climb_wall_band``, recomputed with the same function) added to the law
-    when the plan used it, so is the clearance climb (option ``clearance_climb``; plans written
+    when the plan used it, so is the clearance climb (options ``clearance_climb`` and
+    ``clearance_home_share``; plans written
     before it have none), and on the settling rows
     (from ``settle_from``) the view-keeping self-motion (option ``settle_view_band``; plans
     written before it have none)."""
@@ -328,6 +329,7 @@ def _law_consistency(
     settle_from = Q.shape[0] if sf is None else int(sf)
     settling = False  # whether the row being checked is a settling step
     clear_band, min_clear = float(opts.get("clearance_climb", 0.0)), 0.0
+    home_share = float(opts.get("clearance_home_share", 0.0))  # plans written before it: none
     collision = None
     if clear_band > 0:
         min_clear = float(opts.get("min_clearance", 0.0))
@@ -336,7 +338,7 @@ def _law_consistency(
 
     def extra_at(st):
         climb = faded_climb(system, st, scale, z_d, mu_climb, mu_min, profile, None, wall_band)
-        clear = clearance_velocity(collision, st, scale, z_d, clear_band, min_clear)
+        clear = clearance_velocity(collision, st, scale, z_d, clear_band, min_clear, home_share)
         if clear is not None:
             climb = clear if climb is None else climb + clear
         view = view_velocity(system, st, band, margin) if settling else None

@@ -213,6 +213,9 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
     for key in (*climb, "clearance_climb", "min_clearance", "settle_view_band", "image_margin"):
         if key in planner and not (is_num(planner[key]) and math.isfinite(planner[key])):
             raise bad(f"planner.{key}", "a finite number")
+    share = planner.get("clearance_home_share", 0.0)
+    if not (is_num(share) and 0 <= share <= 1):
+        raise bad("planner.clearance_home_share", "a number in [0, 1]")
     if "min_clearance" in planner and planner["min_clearance"] < 0:
         raise bad("planner.min_clearance", "a number >= 0 [m]")
     if "collision_check" in planner and not isinstance(planner["collision_check"], bool):

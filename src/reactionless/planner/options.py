@@ -26,6 +26,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "mu_climb": 0.3,
         "climb_profile": "smooth",
         "clearance_climb": 0.08,
+        "clearance_home_share": 0.5,
         "growth_exponent": 0.5,
         "settle_gain": 2.0,
         "settle_brake": True,
@@ -188,6 +189,14 @@ class PlannerOptions:
             exponentially to the band's edge; added to every extension like the ``mu_climb``,
             faded out near the goal. Only for robots with collision geometry and
             ``collision_check`` on; 0 disables it (the paper).
+        clearance_home_share: a robot pair closer than ``min_clearance + clearance_climb``
+            at the robot's home configuration (parts near each other by design: four link
+            pairs of ``panda-pair``, 0.070-0.073 m) gets the band ``clearance_home_share *
+            (d_home - min_clearance)`` instead (:func:`reactionless.planner.steering.
+            pair_bands`): it is neither queried nor pushed apart while it stays near its home
+            distance (each query of such a pair is a distance on convex hulls). Plates keep the
+            full band. In [0, 1]; 0: every pair the full band (plans written before it;
+            ``default``: 0.5).
         drift_tolerance: error control on the plan's continuous representation [rad]: when the
             estimated base rotation that executing the found path's cubic Hermite causes
             (:func:`reactionless.planner.refine.path_drift`) exceeds it, the path is re-integrated
@@ -247,6 +256,7 @@ class PlannerOptions:
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
     clearance_climb: float = 0.0
+    clearance_home_share: float = 0.0
     drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
     max_edge_rotation: float = 1e-7
@@ -404,6 +414,11 @@ class PlannerOptions:
             and self.clearance_climb >= 0,
             "clearance_climb",
             "expected a finite number >= 0 [m] (0: off)",
+        )
+        need(
+            _num(self.clearance_home_share) and 0 <= self.clearance_home_share <= 1,
+            "clearance_home_share",
+            "expected a number in [0, 1] (0: off)",
         )
         need(
             _is_int(self.settle_retries) and self.settle_retries >= 0,

@@ -273,9 +273,8 @@ class ImageSpaceRRT:
             *(self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval),
             o.climb_wall_band,
         )
-        clear = clearance_velocity(
-            self.constraints.collision, st, self._S, self._z_d, o.clearance_climb, o.min_clearance
-        )
+        band = (o.clearance_climb, o.min_clearance, o.clearance_home_share)
+        clear = clearance_velocity(self.constraints.collision, st, self._S, self._z_d, *band)
         v = plus(mu, clear)
         self._climb_at = (st, v)
         return v

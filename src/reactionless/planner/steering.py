@@ -61,6 +61,7 @@ __all__ = [
     "faded_climb",
     "null_basis",
     "clearance_velocity",
+    "pair_bands",
     "CLEARANCE_GAIN",
     "CLEARANCE_RATE",
     "plus",
@@ -337,6 +338,21 @@ CLEARANCE_DAMPING = 0.05
 CLEARANCE_RATE = 0.15
 
 
+def pair_bands(
+    collision: CollisionModel, band: float, margin: float, home_share: float
+) -> np.ndarray:
+    """The clearance climb's band [m] of every checked pair (``collision.pairs`` order):
+    ``band``, except for a pair closer than ``margin + band`` at the robot's home
+    configuration (``CollisionModel.home_distances``; never a plate) when ``home_share > 0``:
+    ``home_share * (d_home - margin)`` [m], at least 0 (option ``clearance_home_share``)."""
+    out = np.full(len(collision.pairs), float(band))
+    if home_share > 0.0:
+        home = collision.home_distances
+        near = home < margin + band
+        out[near] = np.maximum(0.0, home_share * (home[near] - margin))
+    return out
+
+
 def clearance_velocity(
     collision: CollisionModel | None,
     state: SystemState,
@@ -344,6 +360,7 @@ def clearance_velocity(
     z_d: np.ndarray,
     band: float,
     margin: float,
+    home_share: float = 0.0,
 ) -> np.ndarray | None:
     """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that raises the clearance, added
     to every extension like the ``mu`` climb (option ``clearance_climb``, the band [m]).
@@ -373,7 +390,13 @@ def clearance_velocity(
     the feature scale): the climb fades out near the goal so the plan still ends at rest.
     ``None`` when ``band <= 0``, there is no collision model, ``[J1; I~_bm]`` has at least as
     many rows as joints (no self-motion; the pairs are then not even queried), no pair is
-    within the band, or nothing moves."""
+    within the band, or nothing moves.
+
+    ``home_share`` (option ``clearance_home_share``; 0: off, plans written before it): each pair
+    has its own band, :func:`pair_bands`: a robot pair closer than ``edge`` at the robot's home
+    configuration (parts near each other by design) gets ``home_share`` of its home gap above
+    ``margin`` instead, so it is neither queried nor pushed while it stays near its home
+    distance (``panda-pair``: four link pairs 0.070-0.073 m apart, edge 0.045-0.046 m)."""
     if band <= 0.0 or collision is None:
         return None
     e = float(np.linalg.norm(S * state.features - z_d))
@@ -382,8 +405,9 @@ def clearance_velocity(
         return None
     if state.J1.shape[0] + 3 >= state.J1.shape[1]:
         return None  # no self-motion (one 6-joint arm with 3 features): nothing to query
-    edge = margin + band
-    _, dist, grad = collision.near(state.robot.q, edge)
+    bands = pair_bands(collision, band, margin, home_share)
+    edges = margin + bands
+    idx, dist, grad = collision.near(state.robot.q, edges)
     if dist.size == 0:
         return None
     N = null_basis(state)
@@ -392,7 +416,12 @@ def clearance_velocity(
     rs = state.robot
     G = grad[:, 6:] + grad[:, :6] @ rs.base_map  # d d / d theta along zero momentum [m/rad]
     P = N.T @ (N @ G.T)  # the projected gradients, columns (n, k)
-    f = np.array([band * smoothstep((edge - d) / band) for d in dist])
+    f = np.array(
+        [
+            b * smoothstep((e - d) / b) if b > 0 else 0.0
+            for b, e, d in zip(bands[idx], edges[idx], dist, strict=True)
+        ]
+    )
     u = P @ (CLEARANCE_GAIN * f / ((P * P).sum(axis=0) + CLEARANCE_DAMPING**2))
     norm = float(np.linalg.norm(u))
     if norm == 0.0 or not math.isfinite(norm):

@@ -137,7 +137,8 @@ class CollisionModel:
             geoms.addGeometryObject(go)
             links.append(model.frames[go.parentFrame].name)
         self.n_robot = len(links)
-        home_pairs = self._close_at_home(robot, geoms, links)
+        home = self._home_distances(robot, geoms, links)
+        home_pairs = {ab for ab, d in home.items() if d < HOME_CLEARANCE}
         for k, corners in enumerate(plates):
             placement, half = plate_box(corners, plate_thickness)
             box = coal.Box(*(2 * half))
@@ -160,26 +161,31 @@ class CollisionModel:
         self.pairs: tuple[tuple[int, int], ...] = tuple(
             (cp.first, cp.second) for cp in geoms.collisionPairs
         )
+        #: each pair's distance [m] at the robot's home configuration (``inf`` for a plate)
+        self.home_distances = np.array([home.get(ab, np.inf) for ab in self.pairs])
+        self.home_distances.setflags(write=False)
         self._data = model.createData()
         self._gdata = pin.GeometryData(geoms)
         self._margin: float | None = None
         self._gnear = pin.GeometryData(geoms)  # for near(): its own security margin
-        self._near_margin: float | None = None
-        # the last near() call: (q bytes, limit, result); a result without pairs also answers
-        # clear(q, margin) for any margin <= limit (no pair is that close)
-        self._near_last: tuple[bytes, float, tuple[np.ndarray, np.ndarray, np.ndarray]] | None
+        self._near_margin: bytes | None = None  # the per-pair margins set (their bytes)
+        # the last near() call: (q bytes, limits' bytes, result, smallest limit); a result
+        # without pairs also answers clear(q, margin) for any margin <= every limit
+        self._near_last: (
+            tuple[bytes, bytes, tuple[np.ndarray, np.ndarray, np.ndarray], float] | None
+        )
         self._near_last = None
         # held once: each access to a GeometryObject (or its shape) from Python copies it
         self._shapes = [go.geometry for go in geoms.geometryObjects]
         self._joints = [go.parentJoint for go in geoms.geometryObjects]
 
     @staticmethod
-    def _close_at_home(
+    def _home_distances(
         robot: FreeFloatingRobot, geoms: pin.GeometryModel, links: list[str]
-    ) -> set[tuple[int, int]]:
-        """Robot pairs closer than :data:`HOME_CLEARANCE` at the robot's home configuration:
-        parts in contact or near contact by design (MoveIt's "default" collisions, e.g. the
-        wrist links of a UR5), never checked."""
+    ) -> dict[tuple[int, int], float]:
+        """Distance [m] of every two robot geometries at the robot's home configuration; those
+        closer than :data:`HOME_CLEARANCE` are parts in contact or near contact by design
+        (MoveIt's "default" collisions, e.g. the wrist links of a UR5), never checked."""
         probe = pin.GeometryModel()
         for go in geoms.geometryObjects:
             probe.addGeometryObject(go)
@@ -191,9 +197,7 @@ class CollisionModel:
         gdata = pin.GeometryData(probe)
         pin.computeDistances(robot.model, data, probe, gdata, robot.home())
         return {
-            ab
-            for ab, r in zip(cand, gdata.distanceResults, strict=True)
-            if r.min_distance < HOME_CLEARANCE
+            ab: float(r.min_distance) for ab, r in zip(cand, gdata.distanceResults, strict=True)
         }
 
     @property
@@ -228,7 +232,7 @@ class CollisionModel:
         if not self.pairs:
             return True
         last = self._near_last
-        if last is not None and not last[2][0].size and margin <= last[1]:
+        if last is not None and not last[2][0].size and margin <= last[3]:
             if last[0] == np.asarray(q, dtype=float).tobytes():
                 return True  # near(q, limit) found no pair closer than limit >= margin
         if self._margin != margin:
@@ -239,8 +243,11 @@ class CollisionModel:
             self.robot.model, self._data, self.geometry, self._gdata, q, True
         )
 
-    def near(self, q: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def near(
+        self, q: np.ndarray, limit: float | np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The pairs closer than ``limit`` [m] at ``q``, with the gradient of their distance.
+        ``limit``: one number, or one per pair (``self.pairs`` order).
 
         Returns ``(index, distance, gradient)``: the pairs' indices in ``self.pairs`` (k,), their
         distances [m] (k,) and ``gradient`` (k, nv), the rate of each distance per unit of the
@@ -262,23 +269,25 @@ class CollisionModel:
         if not self.pairs:
             return empty
         key = np.asarray(q, dtype=float).tobytes()
+        limits = np.broadcast_to(np.asarray(limit, dtype=float), (len(self.pairs),))
+        lkey = limits.tobytes()
         last = self._near_last
-        if last is not None and last[0] == key and last[1] == limit:
+        if last is not None and last[0] == key and last[1] == lkey:
             return last[2]
-        out = self._near(q, limit, empty)
+        out = self._near(q, limits, lkey, empty)
         for a in out:
             a.setflags(write=False)
-        self._near_last = (key, limit, out)
+        self._near_last = (key, lkey, out, float(limits.min()))
         return out
 
-    def _near(self, q: np.ndarray, limit: float, empty):
-        """:meth:`near` without its cache."""
+    def _near(self, q: np.ndarray, limits: np.ndarray, lkey: bytes, empty):
+        """:meth:`near` without its cache (``limits`` per pair, ``lkey`` their bytes)."""
         nv = self.robot.nv
         model, data, gd = self.robot.model, self._data, self._gnear
-        if self._near_margin != limit:
-            for req in gd.collisionRequests:
-                req.security_margin = limit
-            self._near_margin = limit
+        if self._near_margin != lkey:
+            for req, m in zip(gd.collisionRequests, limits, strict=True):
+                req.security_margin = float(m)
+            self._near_margin = lkey
         # one pass over every pair (stopping at the first would not save the pass when none is
         # that close, the common case, and would need a second one when some are)
         if not pin.computeCollisions(model, data, self.geometry, gd, q, False):
@@ -304,7 +313,7 @@ class CollisionModel:
             n = (p2 - p1) / np.linalg.norm(p2 - p1)
             grad[i] = n @ (self._point_jacobian(b, p2) - self._point_jacobian(a, p1))
         idx = np.array(hits, dtype=int)
-        keep = dist < limit  # coal's margin test is inclusive of the margin itself
+        keep = dist < limits[idx]  # coal's margin test is inclusive of the margin itself
         return idx[keep], dist[keep], grad[keep]
 
     def _point_jacobian(self, g: int, p: np.ndarray) -> np.ndarray:
