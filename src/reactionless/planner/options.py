@@ -26,9 +26,11 @@ PRESETS: dict[str, dict[str, Any]] = {
         "mu_climb": 0.3,
         "climb_profile": "smooth",
         "clearance_climb": 0.08,
+        "clearance_home_share": 0.5,
         "growth_exponent": 0.5,
         "settle_gain": 2.0,
         "settle_brake": True,
+        "settle_retries": 3,
         "mu_drop_limit": 0.03,
         "mu_drop_regrowth": 2.0,
         "climb_wall_band": 0.1,
@@ -116,6 +118,14 @@ class PlannerOptions:
             0.087 px, instead of settling stopped at ``mu_min`` 0.023 px away). It waits until
             the faded climb moves every arm at less than half ``settle_joint_velocity`` (the
             climb does not brake). Needs ``max_joint_rate > 0``; false: the paper.
+        settle_retries: how many goal nodes whose settling stops early at a constraint (or
+            at ``settle_max_steps``) the search discards and goes on from
+            (:mod:`reactionless.planner.goals`: their nodes are never parents again and count
+            as an unsuccessful connect chain for ``connect_repeat_radius``); when the budget
+            runs out the attempt that ended nearest the goal is the result (``unsettled``).
+            ``hard/depth-opposite`` seeds 7 and 11 reached the radius on a branch whose
+            settling ends at arm 1's roll-joint limit. 0: the first goal node ends the search
+            (the paper; ``default``: 3).
         max_joint_rate: bound of the weak-direction filter of the feature velocity
             (:func:`reactionless.planner.steering.filter_weak`) [rad/s]: when the reactionless
             law would need a joint-rate norm above it, the components of the feature velocity
@@ -179,6 +189,14 @@ class PlannerOptions:
             exponentially to the band's edge; added to every extension like the ``mu_climb``,
             faded out near the goal. Only for robots with collision geometry and
             ``collision_check`` on; 0 disables it (the paper).
+        clearance_home_share: a robot pair closer than ``min_clearance + clearance_climb``
+            at the robot's home configuration (parts near each other by design: four link
+            pairs of ``panda-pair``, 0.070-0.073 m) gets the band ``clearance_home_share *
+            (d_home - min_clearance)`` instead (:func:`reactionless.planner.steering.
+            pair_bands`): it is neither queried nor pushed apart while it stays near its home
+            distance (each query of such a pair is a distance on convex hulls). Plates keep the
+            full band. In [0, 1]; 0: every pair the full band (plans written before it;
+            ``default``: 0.5).
         drift_tolerance: error control on the plan's continuous representation [rad]: when the
             estimated base rotation that executing the found path's cubic Hermite causes
             (:func:`reactionless.planner.refine.path_drift`) exceeds it, the path is re-integrated
@@ -227,6 +245,7 @@ class PlannerOptions:
     settle_gain: float = 0.0
     settle_view_band: float = 2.0
     settle_brake: bool = False
+    settle_retries: int = 0
     max_joint_rate: float = 0.0
     growth_exponent: float = 0.0
     connect_steps: int = 0
@@ -237,6 +256,7 @@ class PlannerOptions:
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
     clearance_climb: float = 0.0
+    clearance_home_share: float = 0.0
     drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
     max_edge_rotation: float = 1e-7
@@ -394,6 +414,16 @@ class PlannerOptions:
             and self.clearance_climb >= 0,
             "clearance_climb",
             "expected a finite number >= 0 [m] (0: off)",
+        )
+        need(
+            _num(self.clearance_home_share) and 0 <= self.clearance_home_share <= 1,
+            "clearance_home_share",
+            "expected a number in [0, 1] (0: off)",
+        )
+        need(
+            _is_int(self.settle_retries) and self.settle_retries >= 0,
+            "settle_retries",
+            "expected an integer >= 0 (0: off)",
         )
         need(
             _is_int(self.connect_steps) and self.connect_steps >= 0,
