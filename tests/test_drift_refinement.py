@@ -14,7 +14,7 @@ from reactionless.errors import OptionsError
 from reactionless.execute import simulate_execution
 from reactionless.planfile import read_plan, write_plan
 from reactionless.planner import DirectServo, ImageSpaceRRT, PlannerOptions, Step
-from reactionless.planner.refine import path_drift
+from reactionless.planner.refine import next_substeps, path_drift
 from reactionless.robot.hermite import interval_base_rotation, interval_base_rotations
 from reactionless.scenario import load_scenario
 from reactionless.verify import verify_plan
@@ -88,21 +88,32 @@ def test_drift_options_are_checked_and_on_by_default():
     for bad in (0, 2.0, -1):
         with pytest.raises(OptionsError, match="drift_max_substeps"):
             PlannerOptions(drift_max_substeps=bad)
+    assert o.drift_refine_order == 0  # paper: doubling
+    assert PlannerOptions.from_preset("default").drift_refine_order == 4
+    assert PlannerOptions(drift_refine_order=1).drift_refine_order == 1
+    for bad in (-1.0, 0.5, float("inf"), "4", True):
+        with pytest.raises(OptionsError, match="drift_refine_order"):
+            PlannerOptions(drift_refine_order=bad)
 
 
 @pytest.fixture(scope="module")
 def refined(symmetric, tmp_path_factory):
     """The default preset on the symmetric case (49 iterations, substeps 2, estimated drift
     ~3e-15 rad) planned with the refinement off, with a tolerance a quarter of that estimate,
-    and with one no number of substeps can meet; each written (the first two verified)."""
+    and with one no number of substeps can meet, doubling the substeps (``drift_refine_order =
+    0``); and with the quarter tolerance and the substeps chosen from the estimate (``4``, the
+    preset's); each written (all but the unmet one verified)."""
     sc = symmetric
     d = tmp_path_factory.mktemp("refine")
     out = {}
-    base = PlannerOptions.from_preset("default", drift_tolerance=0.0)
+    base = PlannerOptions.from_preset("default", drift_tolerance=0.0, drift_refine_order=0.0)
     off = ImageSpaceRRT(sc.system(), base).plan(sc.q_init, sc.desired_features, seed=0)
     e0 = off.stats.estimated_drift_rad
-    for name, tol, top in (("off", 0.0, 8), ("quarter", e0 / 4, 8), ("unmet", 1e-30, 4)):
-        opts = replace(base, drift_tolerance=tol, drift_max_substeps=top)
+    cases = (("off", 0.0, 8, 0), ("quarter", e0 / 4, 8, 0), ("unmet", 1e-30, 4, 0))
+    for name, tol, top, order in (*cases, ("predicted", e0 / 4, 8, 4)):
+        opts = replace(
+            base, drift_tolerance=tol, drift_max_substeps=top, drift_refine_order=float(order)
+        )
         res = (
             off
             if name == "off"
@@ -139,6 +150,26 @@ def test_refinement_replays_the_path_and_brings_the_executed_drift_under_the_tol
     assert np.abs(res.trajectory.q[-1] - off.trajectory.q[-1]).max() < 1e-6
 
 
+def test_substeps_chosen_from_the_estimate_meet_the_tolerance_with_fewer_evaluations(refined):
+    """``drift_refine_order = 4``: the estimate shrinks as h^4, so a quarter tolerance needs
+    ``ceil(2 (4 / 0.8)^(1/4)) = 3`` substeps, not doubling's 4; the replay meets it (verified)
+    with 3/4 of doubling's replay evaluations."""
+    off, _, _, _ = refined["off"]
+    dbl = refined["quarter"][0]
+    res, plan, v, tol = refined["predicted"]
+    assert next_substeps(2, 2, 4.0, 1.0, 4.0, 8) == 3
+    assert next_substeps(2, 2, 4.0, 1.0, 0.0, 8) == 4 and next_substeps(8, 8, 4.0, 1.0, 0.0, 8) == 0
+    assert res.stats.refined_substeps == 3
+    assert res.stats.estimated_drift_rad <= tol
+    assert v.passed, [c for c in v.checks if not c.passed]
+    assert _executed(v) == pytest.approx(res.stats.estimated_drift_rad, rel=1e-2)
+    assert len(res.trajectory) - 1 == 3 * (len(off.trajectory) - 1) // 2
+    assert plan.meta["dt"] == pytest.approx(0.1 / 3)
+    replay = res.stats.law_evaluations - off.stats.law_evaluations
+    replay_doubling = dbl.stats.law_evaluations - off.stats.law_evaluations
+    assert replay < 0.8 * replay_doubling
+
+
 def test_an_unmet_tolerance_keeps_the_best_path_and_says_so(refined):
     off, _, _, _ = refined["off"]
     res, plan, v, tol = refined["unmet"]
@@ -172,7 +203,9 @@ def test_a_replay_that_breaks_a_constraint_keeps_the_original_path(refined, symm
         return real(self, *args, **kwargs)
 
     monkeypatch.setattr(ImageSpaceRRT, "_step", step)
-    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30, drift_max_substeps=8)
+    opts = PlannerOptions.from_preset(
+        "default", drift_tolerance=1e-30, drift_max_substeps=8, drift_refine_order=0.0
+    )
     res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.outcome.status == "success"
     assert "the replay at 4 substeps: broke the singularity constraint" in res.outcome.reason
@@ -260,7 +293,7 @@ def test_a_stop_asked_for_during_a_replay_keeps_the_found_path(refined, symmetri
     on the first call past those the unrefined search makes) keeps the found path."""
     sc = symmetric
     off = refined["off"][0]
-    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30)
+    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30, drift_max_substeps=4)
     calls = [0]
 
     def count():

@@ -28,6 +28,7 @@ CHANGES = {
     "mu_drop_regrowth",
     "climb_wall_band",
     "connect_repeat_radius",
+    "drift_refine_order",
     "gain",
 }
 

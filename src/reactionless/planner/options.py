@@ -33,6 +33,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "mu_drop_regrowth": 2.0,
         "climb_wall_band": 0.1,
         "connect_repeat_radius": 0.05,
+        "drift_refine_order": 4.0,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
 }
@@ -189,6 +190,14 @@ class PlannerOptions:
             it. Only for ``integrator = "rk4"`` and successful plans.
         drift_max_substeps: the largest substeps per extension the refinement may use (an
             integer >= 1; at or below ``substeps`` nothing is refined).
+        drift_refine_order: how the refinement chooses the substeps of its next replay: 0
+            (``paper``) doubles them (1 -> 2 -> 4 -> 8); ``p > 0`` takes the estimate to shrink
+            as the sample interval to the power ``p`` and replays with the fewest substeps that
+            bring it to 0.8 ``drift_tolerance``, at least one more than the last try
+            (:func:`reactionless.planner.refine.next_substeps`): random-joints' and
+            roll90-both's estimates, 8.3e-10 and 6.0e-10 rad at 2 substeps, need 3, not 4, and
+            the replay costs 3/4 of the evaluations. 0 or a number >= 1 (``default``: 4, the
+            order of RK4 samples joined by cubic Hermites).
         max_edge_rotation: an extension (each of its substeps) whose cubic Hermite, the plan's
             motion between its two samples, rotates the base by more than this [rad]
             (:func:`reactionless.robot.hermite.interval_base_rotation`, two momentum maps) is
@@ -239,6 +248,7 @@ class PlannerOptions:
     clearance_climb: float = 0.0
     drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
+    drift_refine_order: float = 0.0
     max_edge_rotation: float = 1e-7
 
     def __post_init__(self) -> None:
@@ -418,6 +428,13 @@ class PlannerOptions:
             _is_int(self.drift_max_substeps) and self.drift_max_substeps >= 1,
             "drift_max_substeps",
             "expected an integer >= 1",
+        )
+        need(
+            _num(self.drift_refine_order)
+            and math.isfinite(self.drift_refine_order)
+            and (self.drift_refine_order == 0 or self.drift_refine_order >= 1),
+            "drift_refine_order",
+            "expected 0 (doubling) or a finite number >= 1",
         )
         need(
             _num(self.max_edge_rotation)

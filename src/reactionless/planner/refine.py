@@ -15,16 +15,18 @@ Like an ODE solver's tolerance: after a path is found (and settled, or `unsettle
    no law evaluation), what ``verify`` reports as ``executed_attitude_drift`` (the largest
    rotation of the base from the start over the samples);
 2. when it exceeds ``drift_tolerance``, the planner re-integrates the path from the root with
-   twice the substeps (``ImageSpaceRRT._replay``): each edge holds its feature rate (the tree's
+   more substeps (``ImageSpaceRRT._replay``): each edge holds its feature rate (the tree's
    ``zdot``, the settling edges' closed-loop rate included) through the planner's own step
    (:func:`~reactionless.planner.extension.integrate_step`: every constraint re-checked, the
    self-motion climb re-evaluated at every substep, law evaluations counted), as a temporary
    branch of the tree; the replayed end differs from the original by the integration error
    (O(h^4)), so settling then continues from it, closed loop, while it is not at rest
    (``settle_error``, ``settle_joint_velocity``; usually no step at all);
-3. re-estimate, doubling up to ``drift_max_substeps``; the path with the smallest estimate is
-   kept. A replay that breaks a constraint, or whose settling cannot finish, ends the
-   refinement with the best valid path so far, and the outcome's reason says so.
+3. re-estimate, doubling up to ``drift_max_substeps`` (or, with ``drift_refine_order = p``,
+   choosing the next substeps from the estimate, :func:`next_substeps`); the path with the
+   smallest estimate is kept. A replay that breaks a constraint, or whose settling cannot
+   finish, ends the refinement with the best valid path so far, and the outcome's reason says
+   so.
 
 The plan's samples are then ``dt / substeps`` apart (``time[i] = i dt`` stays uniform); the
 stats record ``refined_substeps`` and ``estimated_drift_rad``.
@@ -32,6 +34,7 @@ stats record ``refined_substeps`` and ``estimated_drift_rad``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -44,7 +47,11 @@ from reactionless.planner.tree import Tree
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.hermite import interval_base_rotations
 
-__all__ = ["path_drift", "refine_path", "replay_path"]
+__all__ = ["REFINE_SAFETY", "next_substeps", "path_drift", "refine_path", "replay_path"]
+
+#: The share of ``drift_tolerance`` the substeps chosen from the estimate aim at (option
+#: ``drift_refine_order``), as an ODE solver's step-size controller aims below its tolerance.
+REFINE_SAFETY = 0.8
 
 
 def path_drift(robot: FreeFloatingRobot, traj: Trajectory) -> float:
@@ -56,6 +63,28 @@ def path_drift(robot: FreeFloatingRobot, traj: Trajectory) -> float:
         robot, traj.joint_positions, traj.joint_velocities, traj.joint_velocities_end, traj.dt
     )
     return float(np.linalg.norm(np.cumsum(d, axis=0), axis=1).max())
+
+
+def next_substeps(
+    last: int, n_best: int, estimate: float, tol: float, order: float, top: int
+) -> int:
+    """The substeps of the next replay of the drift refinement, 0 when none may follow.
+
+    ``last``: the substeps of the last try (the search's at first); ``n_best`` and ``estimate``
+    [rad]: the substeps and the estimate of the best path so far; ``tol``: ``drift_tolerance``;
+    ``top``: ``drift_max_substeps``. ``order = 0`` (option ``drift_refine_order``): twice
+    ``last``, none above ``top`` (1 -> 2 -> 4 -> 8). ``order = p > 0``: the estimate shrinks as
+    the sample interval to the power ``p`` (RK4 samples joined by cubic Hermites: 4, measured
+    8.3e-10 -> 4.5e-11 rad from 2 to 4 substeps on random-joints), so the fewest substeps that
+    bring it to ``REFINE_SAFETY tol``, ``ceil(n_best (estimate / (REFINE_SAFETY tol))^(1/p))``,
+    at least ``last + 1`` and at most ``top`` (2 -> 3 where the estimate is within 4x of the
+    tolerance: a replay of 3/4 the evaluations of doubling's)."""
+    if order <= 0:
+        return 2 * last if 2 * last <= top else 0
+    if last >= top:
+        return 0
+    want = math.ceil(n_best * (estimate / (REFINE_SAFETY * tol)) ** (1.0 / order))
+    return min(top, max(last + 1, want))
 
 
 #: ``replay(n)``: the path re-integrated with ``n`` substeps per extension, as the trajectory,
@@ -72,7 +101,8 @@ def refine_path(
 ) -> tuple[Trajectory, int, float, int, str]:
     """Steps 2-3 of the module docstring for a successful path whose trajectory ``traj`` has
     the estimated drift ``estimate`` [rad]: replay with doubled substeps while the best
-    estimate exceeds ``o.drift_tolerance``, up to ``o.drift_max_substeps``.
+    estimate exceeds ``o.drift_tolerance``, up to ``o.drift_max_substeps`` (the next substeps:
+    :func:`next_substeps`, option ``drift_refine_order``).
 
     Returns the best trajectory, its substeps (0: the original kept), its estimate, the
     settling steps its replay added, and a note for the outcome's reason ("" when the
@@ -82,8 +112,12 @@ def refine_path(
     if tol <= 0 or estimate <= tol:
         return (*best, "")
     note = ""
-    while best[2] > tol and 2 * n <= o.drift_max_substeps:
-        n *= 2
+    while best[2] > tol:
+        n = next_substeps(
+            n, best[1] or o.substeps, best[2], tol, o.drift_refine_order, o.drift_max_substeps
+        )
+        if n == 0:
+            break
         t, extra, why = replay(n)
         if t is None:
             note = why
