@@ -252,6 +252,14 @@ CASES: list[Case] = [
         needs_plan=True,
     ),
     Case(
+        "plan-climb-wall-ramp-null",
+        P,
+        "`meta.planner.climb_wall_ramp` = null (verify recomputes the climb with it)",
+        E + "plan.npz: meta.planner.climb_wall_ramp: expected a finite number",
+        meta_variant(lambda m: m["planner"].__setitem__("climb_wall_ramp", None)),
+        needs_plan=True,
+    ),
+    Case(
         "plan-collision-check-type",
         P,
         '`meta.planner.collision_check` = "yes"',

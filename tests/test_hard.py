@@ -4,6 +4,7 @@ that fails when the change is removed."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -241,21 +242,40 @@ def test_drop_bound_regrows_by_a_bounded_factor_after_a_slowed_step():
 @pytest.fixture(scope="module")
 def random_joints():
     """random-joints seed 0 with its own options (the default preset), a 600-iteration budget,
-    at most 400 settling steps (it needs ~220) and the drift refinement off (it replays the same
-    path at 4x the evaluations): the scenario, the options and the result."""
+    at most 400 settling steps (it needs ~110; 223 with session 5's wall band) and the drift
+    refinement off: the scenario, the options and the result."""
     sc = load_scenario("hard/random-joints")
     opts = replace(sc.options, max_iterations=600, settle_max_steps=400, drift_tolerance=0.0)
     res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     return sc, opts, res
 
 
-def test_bounded_regrowth_lets_a_weak_last_error_settle_at_the_wall(random_joints):
+#: Session 5's climb at the wall (a 0.1 band, the linear floor): the rules before it are tested
+#: with it, where each was needed (the default's wider band settles some goals without them:
+#: random-joints without ``mu_drop_regrowth``, mu-wall-depth seed 2 without ``mu_drop_limit``).
+NARROW_WALL = {"climb_wall_band": 0.1, "climb_wall_ramp": 0.0}
+
+
+@pytest.fixture(scope="module")
+def random_joints_narrow(random_joints):
+    """random-joints as :func:`random_joints` with session 5's wall climb (NARROW_WALL)."""
+    sc, opts, _ = random_joints
+    narrow = replace(opts, **NARROW_WALL)
+    return (
+        sc,
+        narrow,
+        ImageSpaceRRT(sc.system(), narrow).plan(sc.q_init, sc.desired_features, seed=0),
+    )
+
+
+def test_bounded_regrowth_lets_a_weak_last_error_settle_at_the_wall(random_joints_narrow):
     """random-joints reaches the radius at mu = 1.14e5 (103 iterations) with its last 0.13 px
     along the weak directions: each 0.1 rad/s settling step loses ~4e3 of mu, the mu-drop rule
     slows the next one, and after that slow step (which lost little) the bound jumped back to
     0.1 rad/s: 0.1, 0.009, 0.1, 0.004 ... rad/s until mu_min stopped settling 0.13 px from the
-    goal. With the bound regrowing at most 2x per step it settles (with the climb at the wall)."""
-    sc, opts, res = random_joints
+    goal. With the bound regrowing at most 2x per step it settles (with the climb at the wall;
+    session 5's, where the rule was needed: NARROW_WALL)."""
+    sc, opts, res = random_joints_narrow
     assert opts.mu_drop_regrowth == 2.0 and opts.mu_drop_limit > 0
     assert res.outcome.status == "success", res.outcome.reason
     assert res.stats.iterations < 150  # the first chain, not a longer search
@@ -281,21 +301,70 @@ def test_wall_climb_is_not_faded_near_the_wall():
     assert np.array_equal(far, climb_velocity(system, st, 0.3, mu_min, "smooth", None, 0.3, 0.1))
 
 
-def test_wall_climb_settles_a_weak_last_error_at_the_wall(random_joints):
+def test_wall_ramp_climbs_near_the_rate_deep_in_the_band_and_ramps_at_its_edge():
+    """``climb_wall_ramp = w``: the floor is ``mu_climb tanh(((1 + b) mu_min - mu) / (w
+    mu_min))``, at most the band's own ramp ``(2 mu_min - mu) / mu_min``; 0: the linear floor
+    over the whole band. Checked at 1.25 and 1.05 mu_min in a 0.3 band (the default's)."""
+    sc = load_scenario("hard/mu-wall-depth")
+    system = sc.system()
+    st = system.evaluate(sc.q_init)
+    for depth, ramped, linear in (
+        (1.25, 0.3 * math.tanh(0.5), 0.3 * 0.05 / 0.3),  # near the edge: tanh, not linear
+        (1.05, 0.3 * 0.95, 0.3 * 0.25 / 0.3),  # deep: the band's own ramp caps tanh(2.5)
+    ):
+        mu_min = st.mu / depth
+        v = climb_velocity(system, st, 0.0, mu_min, "sign", None, 0.3, 0.3, 0.1)
+        assert np.linalg.norm(v[6:]) == pytest.approx(ramped, rel=1e-9)
+        assert np.abs(v[3:6]).max() < 1e-12  # the self-motion: no base rotation
+        v0 = climb_velocity(system, st, 0.0, mu_min, "sign", None, 0.3, 0.3, 0.0)
+        assert np.linalg.norm(v0[6:]) == pytest.approx(linear, rel=1e-9)
+    # above the band: nothing, ramp or not
+    assert not climb_velocity(system, st, 0.0, st.mu / 1.31, "sign", None, 0.3, 0.3, 0.1).any()
+    assert PlannerOptions().climb_wall_ramp == 0.0  # paper: linear (and no band)
+    for bad in (-0.1, 1.0, math.inf, "0.1", True):
+        with pytest.raises(OptionsError, match="climb_wall_ramp"):
+            PlannerOptions(climb_wall_ramp=bad)
+
+
+def test_wall_ramp_settles_at_the_band_edge_in_fewer_steps():
+    """mu-wall-depth seed 0 reaches the radius at mu = 1.23e5, inside the default's 0.3 band:
+    with the linear floor the climb's rate falls in proportion to the distance to the band's
+    edge all the way across it and settling waits 69 steps for it to come to rest; with the
+    tanh ramp (0.1) it climbs near ``mu_climb`` and comes to rest in 49 steps (verified: verify
+    recomputes the climb with the plan's ``climb_wall_ramp``)."""
+    sc = load_scenario("hard/mu-wall-depth")
+    opts = replace(sc.options, max_iterations=600, drift_tolerance=0.0)
+    assert opts.climb_wall_band == 0.3 and opts.climb_wall_ramp == 0.1
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success", res.outcome.reason
+    assert res.stats.settle_steps < 60
+    verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts))
+    assert verdict.passed, [c.name for c in verdict.checks if not c.passed]
+    lin = replace(opts, climb_wall_ramp=0.0)
+    res0 = ImageSpaceRRT(sc.system(), lin).plan(sc.q_init, sc.desired_features, seed=0)
+    assert res0.outcome.status == "success" and res0.stats.settle_steps > 60
+
+
+def test_wall_climb_settles_a_weak_last_error_at_the_wall(random_joints, random_joints_narrow):
     """random-joints with the bounded regrowth but the climb faded near the goal at the wall
     too: settling creeps along mu = mu_min (the slowed steps cannot close the weak error and
     the faded climb cannot raise mu) and does not come to rest within 400 steps (2,000: the
-    same); with the climb kept within 10 % of mu_min it settles in ~220 steps at mu = 1.5e5."""
+    same); with the climb kept within 10 % of mu_min (session 5) it settled in 223 steps at
+    mu = 1.5e5, creeping 0.12 -> 0.10 px in 150 of them at mu 1.05-1.08e5 with the floor at
+    0.04-0.1 rad/s; within 30 % (the default, ramped: ``climb_wall_ramp``) the climb is
+    faster there and it settles in ~110."""
     sc, opts, res = random_joints
-    assert opts.climb_wall_band == 0.1
+    assert opts.climb_wall_band == 0.3
     assert res.outcome.status == "success", res.outcome.reason
-    assert res.stats.settle_steps < 300 and res.trajectory.mu[-1] > 1.2e5
+    assert res.stats.settle_steps < 150 and res.trajectory.mu[-1] > 1.2e5
     # verify recomputes the law with the plan's climb_wall_band
     verdict = verify_plan(PlanFile.from_result(res, sc.robot, sc.mounts, opts))
     assert next(c for c in verdict.checks if c.name == "integration_consistency").passed
     off = replace(opts, climb_wall_band=0.0)
     res0 = ImageSpaceRRT(sc.system(), off).plan(sc.q_init, sc.desired_features, seed=0)
     assert res0.outcome.status == "unsettled"
+    res1 = random_joints_narrow[2]  # session 5's narrow band
+    assert res1.outcome.status == "success" and res1.stats.settle_steps > 200
 
 
 def test_mu_drop_limit_settles_a_chain_that_arrives_at_the_wall():
@@ -303,10 +372,12 @@ def test_mu_drop_limit_settles_a_chain_that_arrives_at_the_wall():
     falls 2.5e5 -> 1.0024e5 (2,450 per step at the end, the climb at 0.15-0.2 rad/s cannot
     stop it) and reaches the radius 0.97 px away with 240 of mu's margin left: the first
     settling step crosses mu_min (``unsettled``; seeds 2-4 of session 4). Slowing where mu
-    falls fast, the chain arrives at mu ~ 1.1e5 (87 iterations) and the plan verifies."""
+    falls fast, the chain arrives at mu ~ 1.1e5 (87 iterations) and the plan verifies. With
+    session 5's climb at the wall (NARROW_WALL; the default's wider one saves the settling
+    without the rule too)."""
     sc = load_scenario("hard/mu-wall-depth")
     system = sc.system()
-    opts = replace(sc.options, max_iterations=600)
+    opts = replace(sc.options, max_iterations=600, **NARROW_WALL)
     res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=2)
     assert res.outcome.status == "success", res.outcome.reason
     assert res.stats.iterations < 150 and res.stats.min_mu > 1.05e5

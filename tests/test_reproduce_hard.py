@@ -27,6 +27,7 @@ CHANGES = {
     "mu_drop_limit",
     "mu_drop_regrowth",
     "climb_wall_band",
+    "climb_wall_ramp",
     "connect_repeat_radius",
     "drift_refine_order",
     "gain",

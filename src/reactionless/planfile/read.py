@@ -209,7 +209,7 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
             raise bad(k, "an object")
     planner = meta["planner"]
     # the options verify reads
-    climb = ("mu_min", "mu_climb", "climb_wall_band")
+    climb = ("mu_min", "mu_climb", "climb_wall_band", "climb_wall_ramp")
     for key in (*climb, "clearance_climb", "min_clearance", "settle_view_band", "image_margin"):
         if key in planner and not (is_num(planner[key]) and math.isfinite(planner[key])):
             raise bad(f"planner.{key}", "a finite number")

@@ -31,7 +31,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         "settle_brake": True,
         "mu_drop_limit": 0.03,
         "mu_drop_regrowth": 2.0,
-        "climb_wall_band": 0.1,
+        "climb_wall_band": 0.3,
+        "climb_wall_ramp": 0.1,
         "connect_repeat_radius": 0.05,
         "drift_refine_order": 4.0,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
@@ -151,7 +152,15 @@ class PlannerOptions:
             near ``(1 + climb_wall_band) mu_min`` (mu-wall-depth reached the radius at ``mu =
             1.007e5`` and settling stopped at the bound 0.15 px from the goal, the faded climb
             at 0.001 rad/s). Far from the goal it changes nothing. 0 disables it; in [0, 1)
-            (``default``: 0.1).
+            (``default``: 0.3, with ``climb_wall_ramp``; 0.1 before session 6, when
+            random-joints crept along the wall for 150 of its 223 settling steps).
+        climb_wall_ramp: the shape of that floor: 0 (``paper``) the linear ramp over the whole
+            band; ``w > 0``: ``mu_climb tanh(((1 + climb_wall_band) mu_min - mu) / (w mu_min))``
+            (at most the band's own ramp), near ``mu_climb`` deep in the band and falling to 0
+            over about ``w mu_min`` at its edge, so a wide band climbs fast at the wall and still
+            comes to rest at its edge within a few steps
+            (:func:`reactionless.planner.steering.climb_velocity`; mu-wall-depth seed 0, 0.3
+            band: 49 settling steps, 69 with the linear floor). In [0, 1) (``default``: 0.1).
         connect_steps: after every new node, continue goal-directed extensions from it towards
             ``s_d`` (the local planner of eq. 3 with ``s_r = s_d``) for at most this many steps,
             while each step brings the tree closer to the goal (RRT-Connect's greedy "connect";
@@ -243,6 +252,7 @@ class PlannerOptions:
     mu_drop_limit: float = 0.0
     mu_drop_regrowth: float = 0.0
     climb_wall_band: float = 0.0
+    climb_wall_ramp: float = 0.0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
     clearance_climb: float = 0.0
@@ -387,6 +397,13 @@ class PlannerOptions:
             and 0 <= self.climb_wall_band < 1,
             "climb_wall_band",
             "expected a number in [0, 1) (a fraction of mu_min; 0: off)",
+        )
+        need(
+            _num(self.climb_wall_ramp)
+            and math.isfinite(self.climb_wall_ramp)
+            and 0 <= self.climb_wall_ramp < 1,
+            "climb_wall_ramp",
+            "expected a number in [0, 1) (a fraction of mu_min; 0: the linear floor)",
         )
         need(
             _num(self.mu_climb) and math.isfinite(self.mu_climb) and self.mu_climb >= 0,

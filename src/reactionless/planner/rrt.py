@@ -274,7 +274,7 @@ class ImageSpaceRRT:
             self.system,
             st,
             *(self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval),
-            o.climb_wall_band,
+            *(o.climb_wall_band, o.climb_wall_ramp),
         )
         clear = clearance_velocity(
             self.constraints.collision, st, self._S, self._z_d, o.clearance_climb, o.min_clearance

@@ -143,6 +143,7 @@ def climb_velocity(
     evaluate: Callable[[np.ndarray], SystemState] | None = None,
     wall_rate: float = 0.0,
     wall_band: float = 0.0,
+    wall_ramp: float = 0.0,
 ) -> np.ndarray:
     """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that raises the singularity index
     ``mu`` (eq. 9), to add to the reactionless velocity of an extension (option ``mu_climb``).
@@ -172,6 +173,12 @@ def climb_velocity(
     mu_min))`` (``rate`` may be faded near the goal, ``wall_rate`` is not): a robot settling at
     the wall climbs off it and comes to rest near ``(1 + wall_band) mu_min``. Above that the
     floor is 0, and far from the goal it never exceeds the band's own ramp.
+
+    ``wall_ramp`` (option ``climb_wall_ramp``, ``w > 0``): the floor is ``wall_rate tanh(((1 +
+    wall_band) mu_min - mu) / (w mu_min))`` instead, at most the band's own ramp: at
+    ``wall_rate`` deep in the band, falling to 0 over about ``w mu_min`` at its edge (the linear
+    floor's slope there when ``w = wall_band``), so a wide band climbs fast at the wall and
+    still comes to rest at its edge within a few steps.
     """
     nv = system.robot.nv
     mu = state.mu
@@ -197,7 +204,11 @@ def climb_velocity(
     x = (band - mu) / (band - mu_min)
     scale = rate * min(1.0, x)
     if walled:  # the floor near the wall, not faded near the goal
-        scale = max(scale, wall_rate * min(1.0, (wall - mu) / (wall - mu_min)))
+        if wall_ramp > 0.0:  # option climb_wall_ramp
+            depth = min(x, math.tanh((wall - mu) / (wall_ramp * mu_min)))
+        else:
+            depth = min(1.0, (wall - mu) / (wall - mu_min))
+        scale = max(scale, wall_rate * depth)
     if profile == "smooth":
         return (scale * math.tanh(grad / (CLIMB_SLOPE * max(mu, 1e-300)))) * v
     return (scale * np.sign(grad)) * v
@@ -296,6 +307,7 @@ def faded_climb(
     profile: str = "sign",
     evaluate: Callable[[np.ndarray], SystemState] | None = None,
     wall_band: float = 0.0,
+    wall_ramp: float = 0.0,
 ) -> np.ndarray | None:
     """The self-motion velocity (nv,) added to extensions from ``st`` (option ``mu_climb``),
     faded out within :data:`CLIMB_FADE` of the goal ``z_d`` [scaled px] (so the plan still ends
@@ -303,8 +315,8 @@ def faded_climb(
     ``mu_min`` and ``profile`` (``climb_profile``) the options. The ``"smooth"`` profile fades
     with :func:`smoothstep`, the ``"sign"`` one quadratically. ``wall_band`` (option
     ``climb_wall_band``): within ``wall_band mu_min`` of ``mu_min`` the climb is not faded
-    (:func:`climb_velocity`'s floor at the rate ``mu_climb``).
-    ``evaluate``: passed to :func:`climb_velocity`."""
+    (:func:`climb_velocity`'s floor at the rate ``mu_climb``; ``wall_ramp``: option
+    ``climb_wall_ramp``, its shape). ``evaluate``: passed to :func:`climb_velocity`."""
     if mu_climb <= 0:
         return None
     e = float(np.linalg.norm(S * st.features - z_d))
@@ -312,7 +324,9 @@ def faded_climb(
         rate = mu_climb * smoothstep(e / CLIMB_FADE)
     else:
         rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
-    return climb_velocity(system, st, rate, mu_min, profile, evaluate, mu_climb, wall_band)
+    return climb_velocity(
+        system, st, rate, mu_min, profile, evaluate, mu_climb, wall_band, wall_ramp
+    )
 
 
 #: Gain [1/s] of the clearance climb (:func:`clearance_velocity`): a pair's distance deficit
