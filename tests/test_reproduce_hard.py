@@ -27,8 +27,10 @@ CHANGES = {
     "mu_drop_limit",
     "mu_drop_regrowth",
     "climb_wall_band",
+    "climb_wall_ramp",
     "connect_repeat_radius",
     "settle_retries",
+    "drift_refine_order",
     "gain",
 }
 

@@ -33,8 +33,10 @@ PRESETS: dict[str, dict[str, Any]] = {
         "settle_retries": 3,
         "mu_drop_limit": 0.03,
         "mu_drop_regrowth": 2.0,
-        "climb_wall_band": 0.1,
+        "climb_wall_band": 0.3,
+        "climb_wall_ramp": 0.1,
         "connect_repeat_radius": 0.05,
+        "drift_refine_order": 4.0,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
 }
@@ -160,7 +162,15 @@ class PlannerOptions:
             near ``(1 + climb_wall_band) mu_min`` (mu-wall-depth reached the radius at ``mu =
             1.007e5`` and settling stopped at the bound 0.15 px from the goal, the faded climb
             at 0.001 rad/s). Far from the goal it changes nothing. 0 disables it; in [0, 1)
-            (``default``: 0.1).
+            (``default``: 0.3, with ``climb_wall_ramp``; 0.1 before session 6, when
+            random-joints crept along the wall for 150 of its 223 settling steps).
+        climb_wall_ramp: the shape of that floor: 0 (``paper``) the linear ramp over the whole
+            band; ``w > 0``: ``mu_climb tanh(((1 + climb_wall_band) mu_min - mu) / (w mu_min))``
+            (at most the band's own ramp), near ``mu_climb`` deep in the band and falling to 0
+            over about ``w mu_min`` at its edge, so a wide band climbs fast at the wall and still
+            comes to rest at its edge within a few steps
+            (:func:`reactionless.planner.steering.climb_velocity`; mu-wall-depth seed 0, 0.3
+            band: 49 settling steps, 69 with the linear floor). In [0, 1) (``default``: 0.1).
         connect_steps: after every new node, continue goal-directed extensions from it towards
             ``s_d`` (the local planner of eq. 3 with ``s_r = s_d``) for at most this many steps,
             while each step brings the tree closer to the goal (RRT-Connect's greedy "connect";
@@ -207,6 +217,14 @@ class PlannerOptions:
             it. Only for ``integrator = "rk4"`` and successful plans.
         drift_max_substeps: the largest substeps per extension the refinement may use (an
             integer >= 1; at or below ``substeps`` nothing is refined).
+        drift_refine_order: how the refinement chooses the substeps of its next replay: 0
+            (``paper``) doubles them (1 -> 2 -> 4 -> 8); ``p > 0`` takes the estimate to shrink
+            as the sample interval to the power ``p`` and replays with the fewest substeps that
+            bring it to 0.8 ``drift_tolerance``, at least one more than the last try
+            (:func:`reactionless.planner.refine.next_substeps`): random-joints' and
+            roll90-both's estimates, 8.3e-10 and 6.0e-10 rad at 2 substeps, need 3, not 4, and
+            the replay costs 3/4 of the evaluations. 0 or a number >= 1 (``default``: 4, the
+            order of RK4 samples joined by cubic Hermites).
         max_edge_rotation: an extension (each of its substeps) whose cubic Hermite, the plan's
             motion between its two samples, rotates the base by more than this [rad]
             (:func:`reactionless.robot.hermite.interval_base_rotation`, two momentum maps) is
@@ -253,12 +271,14 @@ class PlannerOptions:
     mu_drop_limit: float = 0.0
     mu_drop_regrowth: float = 0.0
     climb_wall_band: float = 0.0
+    climb_wall_ramp: float = 0.0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
     clearance_climb: float = 0.0
     clearance_home_share: float = 0.0
     drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
+    drift_refine_order: float = 0.0
     max_edge_rotation: float = 1e-7
 
     def __post_init__(self) -> None:
@@ -399,6 +419,13 @@ class PlannerOptions:
             "expected a number in [0, 1) (a fraction of mu_min; 0: off)",
         )
         need(
+            _num(self.climb_wall_ramp)
+            and math.isfinite(self.climb_wall_ramp)
+            and 0 <= self.climb_wall_ramp < 1,
+            "climb_wall_ramp",
+            "expected a number in [0, 1) (a fraction of mu_min; 0: the linear floor)",
+        )
+        need(
             _num(self.mu_climb) and math.isfinite(self.mu_climb) and self.mu_climb >= 0,
             "mu_climb",
             "expected a finite number >= 0 [rad/s]",
@@ -448,6 +475,13 @@ class PlannerOptions:
             _is_int(self.drift_max_substeps) and self.drift_max_substeps >= 1,
             "drift_max_substeps",
             "expected an integer >= 1",
+        )
+        need(
+            _num(self.drift_refine_order)
+            and math.isfinite(self.drift_refine_order)
+            and (self.drift_refine_order == 0 or self.drift_refine_order >= 1),
+            "drift_refine_order",
+            "expected 0 (doubling) or a finite number >= 1",
         )
         need(
             _num(self.max_edge_rotation)
