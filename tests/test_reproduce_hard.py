@@ -13,6 +13,7 @@ from reactionless.cli import main
 from reactionless.errors import CampaignError
 from reactionless.planner.options import PRESETS
 from reactionless.reproduce import EXTRA, load_suite, suite_rows
+from reactionless.reproduce_hard import ABLATIONS
 from reactionless.reproduce_report import BEGIN, END, ReportContext, Rows, markdown, summarize
 from reactionless.scenario import builtin_scenarios
 
@@ -70,6 +71,8 @@ def test_hard_suite_runs_every_hard_scenario_with_its_experiments():
         assert len(diff) == 1, (e, diff)
         removed |= diff
     assert removed == CHANGES
+    # every ablation has its column in the report's table (reproduce_hard.ABLATIONS)
+    assert {e for e, _ in ABLATIONS} == {*ablations, "planner", "paper"}
     assert EXTRA not in by_exp["planner"][0].tags and EXTRA not in by_exp["paper"][0].tags
 
 

@@ -27,7 +27,7 @@ ABLATIONS = (
     ("no_drop_limit", "no mu-drop slowdown (`mu_drop_limit = 0`)"),
     ("no_regrowth", "no bounded regrowth (`mu_drop_regrowth = 0`)"),
     ("no_wall_climb", "climb faded at the wall (`climb_wall_band = 0`)"),
-    ("connect_repeat", "added: no repeated chains (`connect_repeat_radius = 0.05`)"),
+    ("no_connect_repeat", "repeated chains run (`connect_repeat_radius = 0`)"),
     ("no_settle_retry", "no settling retry (`settle_retries = 0`)"),
     ("paper_gain", "paper gain (`gain = 0.4`)"),
     ("paper", "`paper` preset"),
