@@ -29,7 +29,7 @@ ABLATIONS = (
     ("no_wall_climb", "climb faded at the wall (`climb_wall_band = 0`)"),
     ("linear_wall_climb", "linear floor at the wall (`climb_wall_ramp = 0`)"),
     ("doubling_refine", "drift refinement doubling (`drift_refine_order = 0`)"),
-    ("connect_repeat", "added: no repeated chains (`connect_repeat_radius = 0.05`)"),
+    ("no_connect_repeat", "repeated chains run (`connect_repeat_radius = 0`)"),
     ("no_settle_retry", "no settling retry (`settle_retries = 0`)"),
     ("paper_gain", "paper gain (`gain = 0.4`)"),
     ("paper", "`paper` preset"),
