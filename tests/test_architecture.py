@@ -12,7 +12,7 @@ import reactionless
 
 SRC = Path(reactionless.__file__).parent
 # layer of each top-level module or package; faces are layer 5
-LAYER = {"errors": 0, "robot": 1, "vision": 2, "servo": 3, "planner": 4}
+LAYER = {"errors": 0, "jit": 0, "robot": 1, "vision": 2, "servo": 3, "planner": 4}
 FACES = 5
 
 

@@ -28,8 +28,6 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dpotrf as _potrf
-from scipy.linalg.lapack import dpotrs as _potrs
 
 from reactionless.errors import (
     ConfigurationError,
@@ -40,6 +38,7 @@ from reactionless.errors import (
     native_stderr,
     one_line,
 )
+from reactionless.jit import kernel
 from reactionless.robot.urdf import UNBOUNDED, as_revolute
 
 __all__ = ["FreeFloatingRobot", "RobotState", "BUILTIN_VARIANTS", "DUAL_ARM_CAMERAS"]
@@ -249,14 +248,15 @@ class FreeFloatingRobot:
         # crba with the WORLD convention also fills the joint Jacobians used by getFrameJacobian.
         M = self._mass_matrix(q, pin.Convention.WORLD)
         pin.updateFramePlacements(model, data)
-        base_map, rot_inertia, coupling = _momentum_maps(M)
         ids = self._camera_ids
         H = np.array([data.oMf[fid].homogeneous for fid in ids])  # copies: oMf holds views
         J = np.concatenate(
             [pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL) for fid in ids]
         )
-        # all cameras' generalized Jacobians in one product: J_g = J_m + J_b base_map
-        G = J[:, 6:] + J[:, :6] @ base_map
+        # the momentum maps and all cameras' generalized Jacobians J_g = J_m + J_b base_map
+        base_map, rot_inertia, coupling, G, ok = _momentum_maps(M, J)
+        if not ok:
+            raise NumericalError("the base inertia block H_b is singular")
         for a in (q, M, base_map, coupling, rot_inertia, H, J, G):
             a.setflags(write=False)
         k = len(ids)
@@ -275,7 +275,10 @@ class FreeFloatingRobot:
         """Only ``-H_b^{-1} H_bm`` (6, n) at ``q``: the base twist (base frame) per unit joint rate
         under zero momentum. Cheaper than :meth:`evaluate` (mass matrix and one Cholesky
         solve only: the same factor and solve as :func:`_momentum_maps`, bit for bit)."""
-        return -_base_solve(self._mass_matrix(q))[1]
+        _, X, ok = _base_solve(self._mass_matrix(q))
+        if not ok:
+            raise NumericalError("the base inertia block H_b is singular")
+        return -X
 
     def _mass_matrix(self, q: np.ndarray, convention=pin.Convention.LOCAL) -> np.ndarray:
         """Joint-space mass matrix ``M(q)`` (nv, nv), symmetric (Pinocchio 3+ fills all of it;
@@ -374,35 +377,87 @@ def _unbound(model: pin.Model, joints: Sequence[str]) -> None:
     model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit = lo, hi, vel
 
 
-def _base_solve(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(U, X)``: the Cholesky factor ``H_b = U^T U`` of the base block of ``M`` and
-    ``X = H_b^{-1} H_bm`` (6, n). Raises :class:`NumericalError` when ``H_b`` is not
-    numerically positive definite (e.g. a massless base in a user URDF)."""
-    U, info = _potrf(M[:6, :6], lower=0, clean=1)
-    if info != 0:
-        raise NumericalError("the base inertia block H_b is singular")
-    X, info = _potrs(U, M[:6, 6:])  # H_b^{-1} H_bm
-    return U, X
+@kernel
+def _base_solve(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """``(U, X, ok)``: the Cholesky factor ``H_b = U^T U`` (``U`` upper triangular) of the base
+    block of ``M`` and ``X = H_b^{-1} H_bm`` (6, n), by forward and back substitution; ``ok``
+    false when ``H_b`` is not numerically positive definite (a pivot ``<= 0`` or not finite: a
+    massless base in a user URDF, or a non-finite ``M``)."""
+    n = M.shape[0] - 6
+    U = np.zeros((6, 6))
+    X = np.empty((6, n))
+    for j in range(6):
+        s = M[j, j]
+        for k in range(j):
+            s -= U[k, j] * U[k, j]
+        if not s > 0.0 or not math.isfinite(s):
+            return U, X, False
+        d = math.sqrt(s)
+        U[j, j] = d
+        for i in range(j + 1, 6):
+            t = M[j, i]
+            for k in range(j):
+                t -= U[k, j] * U[k, i]
+            U[j, i] = t / d
+    for c in range(n):  # U^T y = H_bm[:, c], then U x = y
+        for i in range(6):
+            t = M[i, 6 + c]
+            for k in range(i):
+                t -= U[k, i] * X[k, c]
+            X[i, c] = t / U[i, i]
+        for i in range(5, -1, -1):
+            t = X[i, c]
+            for k in range(i + 1, 6):
+                t -= U[i, k] * X[k, c]
+            X[i, c] = t / U[i, i]
+    return U, X, True
 
 
-def _momentum_maps(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(base_map, S, I~_bm)`` from the mass matrix (DESIGN section 2), from one Cholesky
-    factorisation ``H_b = U^T U`` of the base block (``U`` upper triangular, linear rows first):
+@kernel
+def _momentum_maps(
+    M: np.ndarray, J: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``(base_map, S, I~_bm, G, ok)`` from the mass matrix (DESIGN section 2) and the stacked
+    LOCAL camera Jacobians ``J`` (6k, nv), from one Cholesky factorisation ``H_b = U^T U`` of the
+    base block (``U`` upper triangular, linear rows first; :func:`_base_solve`):
 
     - ``base_map = -H_b^{-1} H_bm`` (6, n): the zero-momentum base twist (base frame) per unit
       joint rate (eq. 8 in momentum form);
     - ``S`` (3, 3) [kg m^2]: the Schur complement of the linear block of ``H_b``, the inverse of
       the angular block of ``H_b^{-1}``; it is ``U_ww^T U_ww`` of the same factor;
     - ``I~_bm = -S base_map[3:]`` (3, n) [kg m^2]: the base angular velocity under zero momentum
-      is ``w = -S^{-1} I~_bm theta_dot``.
+      is ``w = -S^{-1} I~_bm theta_dot``;
+    - ``G = J_m + J_b base_map`` (6k, n): every camera's generalized Jacobian.
 
-    Raises :class:`NumericalError` when ``H_b`` is not numerically positive definite (e.g. a
-    massless base in a user URDF)."""
-    U, X = _base_solve(M)
+    ``ok`` false when ``H_b`` is not numerically positive definite (the other outputs are then
+    meaningless)."""
+    U, X, ok = _base_solve(M)
+    n = X.shape[1]
     base_map = -X
-    Uw = U[3:, 3:]
-    S = Uw.T @ Uw
-    return base_map, S, S @ X[3:]
+    S = np.zeros((3, 3))
+    Ibm = np.zeros((3, n))
+    G = np.empty((J.shape[0], n))
+    if not ok:
+        return base_map, S, Ibm, G, False
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += U[3 + k, 3 + i] * U[3 + k, 3 + j]
+            S[i, j] = t
+    for i in range(3):
+        for c in range(n):
+            t = 0.0
+            for k in range(3):
+                t += S[i, k] * X[3 + k, c]
+            Ibm[i, c] = t
+    for r in range(J.shape[0]):
+        for c in range(n):
+            t = J[r, 6 + c]
+            for k in range(6):
+                t += J[r, k] * base_map[k, c]
+            G[r, c] = t
+    return base_map, S, Ibm, G, True
 
 
 def builtin_urdf(variant: str = "table1") -> str:

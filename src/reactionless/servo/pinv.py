@@ -15,11 +15,15 @@ QR keeps the error at ``eps cond(D A)``, as the SVD does; the normal equations (
 factor of ``A A^T``) were measured and rejected: they square the condition number, and on
 10-feature configurations with ``cond(D J1) ~ 1e4`` left a base rotation 1e-10 of the joint rates
 (the SVD: 2e-13) and ``J_r`` 5e-9 away from the SVD's. The conditioning guard: the factor is used
-only when LAPACK's estimate ``rcond`` of ``R``'s reciprocal 1-norm condition number (``dtrcon``)
+only when the reciprocal 1-norm condition number ``rcond = 1 / (|R|_1 |R^{-1}|_1)`` of ``R``
 is at least ``PinvPolicy.guard_rcond`` (default 1e-5: ``cond(D A) <~ 1e5``, the fast path then
 agrees with the SVD to ~1e-11 relative, and the SVD's truncation ``rtol = 1e-10`` would truncate
 nothing, so both define the same pseudo-inverse), ``A`` is finite and the policy undamped.
-Otherwise the caller falls back to :func:`svd_pinv`.
+Otherwise the caller falls back to :func:`svd_pinv`. The factorisation, ``R^{-1}`` and the
+product are one compiled kernel (:mod:`reactionless.jit`; 9 x 14 is far too small for LAPACK:
+its five calls through SciPy cost ~40 us, mostly call overhead); ``rcond`` is computed exactly
+from the explicit ``R^{-1}`` (LAPACK's ``dtrcon``, used before, estimates ``|R^{-1}|_1`` from
+below, so the guard is now at least as strict).
 """
 
 from __future__ import annotations
@@ -28,14 +32,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.blas import dtrmm as _trmm
-from scipy.linalg.lapack import dgeqrf as _geqrf
 from scipy.linalg.lapack import dgesdd as _gesdd
-from scipy.linalg.lapack import dorgqr as _orgqr
-from scipy.linalg.lapack import dtrcon as _trcon
-from scipy.linalg.lapack import dtrtri as _trtri
 
 from reactionless.errors import NumericalError, OptionsError
+from reactionless.jit import kernel
 
 __all__ = ["PinvPolicy", "qr_pinv", "svd_pinv"]
 
@@ -104,23 +104,102 @@ def qr_pinv(
     """
     if policy.damping > 0.0:
         return None
-    m = A.shape[0]
-    norms2 = np.einsum("ij,ij->i", A, A)
-    if not (norms2.min() > 0.0 and math.isfinite(norms2.sum())):  # a zero row, NaN or inf
-        return None
-    d = norms2**-0.5
-    qr, tau, _, info = _geqrf((A * d[:, None]).T)  # (n, m), Fortran order: no copy
-    if info != 0:
-        return None
-    rcond, info = _trcon(qr[:m], norm="1")  # reads the upper triangle, R
-    if info != 0 or not rcond >= policy.guard_rcond:
-        return None
-    # R^{-1} from the upper triangle, then Q R^{-T} reading only R^{-1}'s upper triangle (the
-    # reflectors below it are never read); dtrtrs (solving R^T Z = I) was measured at 4-28 ms
-    # per call on a loaded machine (OpenBLAS threads contending), dtrtri in microseconds
-    R_inv, info = _trtri(qr[:m])
-    Q, _, info2 = _orgqr(qr, tau)
-    if info != 0 or info2 != 0:
-        return None
-    A_pinv = _trmm(1.0, R_inv, Q, side=1, trans_a=1)
-    return A_pinv * d, qr.diagonal(), d
+    A = np.ascontiguousarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[0] > A.shape[1] or A.shape[0] == 0:
+        raise ValueError(f"qr_pinv needs a wide matrix (m, n), 0 < m <= n, got {A.shape}")
+    ok, A_pinv, r, d = _qr_pinv(A, policy.guard_rcond)
+    return (A_pinv, r, d) if ok else None
+
+
+@kernel
+def _qr_pinv(A: np.ndarray, guard: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`qr_pinv` as ``(ok, A_pinv, r, d)``: Householder QR of ``T = (D A)^T`` (n, m)
+    (LAPACK's ``dgeqr2`` reflectors: ``beta = -sign(alpha) |x|``), the exact 1-norm reciprocal
+    condition number ``1 / (|R|_1 |R^{-1}|_1)`` of ``R`` (LAPACK's ``dtrcon`` estimates the same
+    number from below: the guard is at least as strict) from the explicit ``R^{-1}``, and
+    ``A^+ = Q R^{-T} D``. ``ok`` false where the guard refuses, a row is zero or ``A`` is not
+    finite (the other outputs are then meaningless)."""
+    m, n = A.shape
+    A_pinv = np.zeros((n, m))
+    rdiag = np.zeros(m)
+    d = np.empty(m)
+    T = np.empty((n, m))
+    for i in range(m):
+        s = 0.0
+        for j in range(n):
+            s += A[i, j] * A[i, j]
+        if not (s > 0.0 and math.isfinite(s)):  # a zero row, NaN or inf
+            return False, A_pinv, rdiag, d
+        d[i] = 1.0 / math.sqrt(s)
+        for j in range(n):
+            T[j, i] = A[i, j] * d[i]
+    tau = np.zeros(m)
+    for j in range(m):  # reflector j annihilates T[j+1:, j]
+        xn = 0.0
+        for i in range(j + 1, n):
+            xn += T[i, j] * T[i, j]
+        alpha = T[j, j]
+        if xn == 0.0:
+            continue  # tau = 0: H_j = I
+        beta = -math.copysign(math.sqrt(alpha * alpha + xn), alpha)
+        tau[j] = (beta - alpha) / beta
+        scale = 1.0 / (alpha - beta)
+        for i in range(j + 1, n):
+            T[i, j] *= scale
+        T[j, j] = beta
+        for c in range(j + 1, m):  # H_j T[j:, c], v = [1; T[j+1:, j]]
+            w = T[j, c]
+            for i in range(j + 1, n):
+                w += T[i, j] * T[i, c]
+            w *= tau[j]
+            T[j, c] -= w
+            for i in range(j + 1, n):
+                T[i, c] -= w * T[i, j]
+    # R^{-1} (upper triangular) by back substitution, and the 1-norms of R and R^{-1}
+    Ri = np.zeros((m, m))
+    nR = 0.0
+    for c in range(m):
+        if T[c, c] == 0.0:
+            return False, A_pinv, rdiag, d
+        rdiag[c] = T[c, c]
+        col = 0.0
+        for i in range(c + 1):
+            col += abs(T[i, c])
+        nR = max(nR, col)
+    for c in range(m):
+        Ri[c, c] = 1.0 / T[c, c]
+        for i in range(c - 1, -1, -1):
+            t = 0.0
+            for k in range(i + 1, c + 1):
+                t += T[i, k] * Ri[k, c]
+            Ri[i, c] = -t / T[i, i]
+    nRi = 0.0
+    for c in range(m):
+        col = 0.0
+        for i in range(c + 1):
+            col += abs(Ri[i, c])
+        nRi = max(nRi, col)
+    if not 1.0 / (nR * nRi) >= guard:
+        return False, A_pinv, rdiag, d
+    # Q (n, m) = H_0 ... H_{m-1} [I; 0], then A^+ = Q R^{-T} D
+    Q = np.zeros((n, m))
+    for j in range(m):
+        Q[j, j] = 1.0
+    for j in range(m - 1, -1, -1):
+        if tau[j] == 0.0:
+            continue
+        for c in range(j, m):
+            w = Q[j, c]
+            for i in range(j + 1, n):
+                w += T[i, j] * Q[i, c]
+            w *= tau[j]
+            Q[j, c] -= w
+            for i in range(j + 1, n):
+                Q[i, c] -= w * T[i, j]
+    for i in range(n):
+        for c in range(m):
+            t = 0.0
+            for k in range(c, m):
+                t += Q[i, k] * Ri[c, k]
+            A_pinv[i, c] = t * d[c]
+    return True, A_pinv, rdiag, d

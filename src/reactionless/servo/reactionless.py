@@ -25,14 +25,14 @@ definition) are used.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from reactionless.errors import NumericalError
-from reactionless.servo.pinv import PinvPolicy, qr_pinv, svd_pinv
+from reactionless.jit import kernel
+from reactionless.servo.pinv import PinvPolicy, _qr_pinv, svd_pinv
 
 __all__ = ["ReactionlessLaw", "ReactionlessMap", "ReactionlessSolution", "modified_image_jacobian"]
 
@@ -48,12 +48,31 @@ def modified_image_jacobian(
     """
     if len(interaction) != len(generalized_jacobians):
         raise ValueError("one interaction matrix per camera")
-    J1 = np.empty((sum(L.shape[0] for L in interaction), generalized_jacobians[0].shape[1]))
+    Ls = tuple(np.ascontiguousarray(L, dtype=float) for L in interaction)
+    Gs = tuple(np.ascontiguousarray(G, dtype=float) for G in generalized_jacobians)
+    return _stacked_products(Ls, Gs)
+
+
+@kernel
+def _stacked_products(Ls, Gs) -> np.ndarray:
+    """The vertical stack of ``Ls[k] @ Gs[k]`` (tuples of C-ordered 2-D arrays)."""
+    rows = 0
+    for L in Ls:
+        rows += L.shape[0]
+    n = Gs[0].shape[1]
+    out = np.empty((rows, n))
     pos = 0
-    for L, J in zip(interaction, generalized_jacobians, strict=True):
-        np.matmul(L, J, out=J1[pos : pos + L.shape[0]])
+    for k in range(len(Ls)):
+        L = Ls[k]
+        G = Gs[k]
+        for i in range(L.shape[0]):
+            for c in range(n):
+                t = 0.0
+                for j in range(L.shape[1]):
+                    t += L[i, j] * G[j, c]
+                out[pos + i, c] = t
         pos += L.shape[0]
-    return J1
+    return out
 
 
 @dataclass(frozen=True)
@@ -114,16 +133,16 @@ class ReactionlessLaw:
         """
         Ibm = coupling_inertia
         m = J1.shape[0]
-        fast = qr_pinv(np.concatenate([J1, Ibm]), self.pinv)
-        if fast is not None:
-            # both tasks exact: the first m columns of [J1; I~_bm]^+ (module docstring); every
-            # factor finite and well conditioned, so J_r is finite
-            A_pinv, r, d = fast
-            mu = abs(math.prod(r[m:].tolist())) / math.prod(d[m:].tolist())
-            # C order, as everywhere else: products with it then take the same BLAS path (and
-            # give the same bits) as with the tree's stored copy
-            J_r = np.ascontiguousarray(A_pinv[:, :m])
-            return ReactionlessMap(J_r, mu, m, Ibm.shape[0])
+        if self.pinv.damping == 0.0 and 0 < m + Ibm.shape[0] <= J1.shape[1]:
+            ok, J_r, mu = _fast_map(
+                np.ascontiguousarray(J1, dtype=float),
+                np.ascontiguousarray(Ibm, dtype=float),
+                self.pinv.guard_rcond,
+            )
+            if ok:
+                # both tasks exact: the first m columns of [J1; I~_bm]^+ (module docstring);
+                # every factor finite and well conditioned, so J_r is finite
+                return ReactionlessMap(J_r, mu, m, Ibm.shape[0])
         J1_pinv, _, Vr, r1 = svd_pinv(J1, self.pinv)
         Js = Ibm - (Ibm @ Vr.T) @ Vr  # I~_bm (I - J1^+ J1), with J1^+ J1 = Vr^T Vr
         Js_pinv, sig, _, r2 = svd_pinv(Js, self.pinv)
@@ -150,3 +169,22 @@ class ReactionlessLaw:
         """``mu = sqrt(det(J_s J_s^T))`` (eq. 9) [(kg m^2)^3] at one configuration (the ``mu``
         of :meth:`map`, its one implementation)."""
         return self.map(J1, coupling_inertia).mu
+
+
+@kernel
+def _fast_map(J1: np.ndarray, Ibm: np.ndarray, guard: float) -> tuple[bool, np.ndarray, float]:
+    """The fast path of :meth:`ReactionlessLaw.map`: ``(ok, J_r (n, m) C order, mu)`` from one
+    QR factorisation of ``[J1; I~_bm]`` (``pinv._qr_pinv``; ``ok`` false where it refuses).
+    ``mu = |prod r[m:]| / prod d[m:]`` (module docstring)."""
+    m, n = J1.shape
+    A = np.empty((m + Ibm.shape[0], n))
+    A[:m] = J1
+    A[m:] = Ibm
+    ok, A_pinv, r, d = _qr_pinv(A, guard)
+    J_r = np.ascontiguousarray(A_pinv[:, :m])
+    num = 1.0
+    den = 1.0
+    for i in range(m, A.shape[0]):
+        num *= r[i]
+        den *= d[i]
+    return ok, J_r, abs(num) / den

@@ -74,6 +74,7 @@ import numpy as np
 import numpy.typing as npt
 
 from reactionless.errors import VisionError
+from reactionless.jit import kernel
 from reactionless.vision.camera import PinholeCamera
 from reactionless.vision.moments import Moments
 
@@ -105,20 +106,28 @@ def point_interaction(x: npt.ArrayLike, y: npt.ArrayLike, Z: npt.ArrayLike) -> n
     za = np.atleast_1d(np.asarray(Z, dtype=float))
     if not (xa.shape == ya.shape == za.shape) or xa.ndim != 1:
         raise VisionError("x, y and Z must be scalars or 1-D arrays of the same shape")
-    k = xa.shape[0]
-    iz = 1.0 / za
-    L = np.zeros((k, 2, 6))
-    L[:, 0, 0] = -iz
-    L[:, 0, 2] = xa * iz
-    L[:, 0, 3] = xa * ya
-    L[:, 0, 4] = -(1.0 + xa * xa)
-    L[:, 0, 5] = ya
-    L[:, 1, 1] = -iz
-    L[:, 1, 2] = ya * iz
-    L[:, 1, 3] = 1.0 + ya * ya
-    L[:, 1, 4] = -xa * ya
-    L[:, 1, 5] = -xa
-    return L.reshape(2 * k, 6)
+    L = np.empty((2 * xa.shape[0], 6))
+    for i in range(xa.shape[0]):
+        _point_rows(float(xa[i]), float(ya[i]), 1.0 / float(za[i]), 1.0, 1.0, L, 2 * i)
+    return L
+
+
+@kernel
+def _point_rows(x: float, y: float, iz: float, fx: float, fy: float, L: np.ndarray, r: int):
+    """The two rows of a point (normalised ``x, y``, inverse depth ``iz`` [1/m]) scaled to
+    pixels by ``fx, fy`` (1 for normalised units), written into ``L[r]`` and ``L[r + 1]``."""
+    L[r, 0] = -fx * iz
+    L[r, 1] = 0.0
+    L[r, 2] = fx * x * iz
+    L[r, 3] = fx * x * y
+    L[r, 4] = -fx * (1.0 + x * x)
+    L[r, 5] = fx * y
+    L[r + 1, 0] = 0.0
+    L[r + 1, 1] = -fy * iz
+    L[r + 1, 2] = fy * y * iz
+    L[r + 1, 3] = fy * (1.0 + y * y)
+    L[r + 1, 4] = -fy * x * y
+    L[r + 1, 5] = -fy * x
 
 
 def moment_interaction(moments_norm: Moments, A: float, B: float, C: float) -> np.ndarray:
@@ -134,9 +143,12 @@ def moment_interaction(moments_norm: Moments, A: float, B: float, C: float) -> n
     a = moments_norm.m00
     xg, yg = moments_norm.xg, moments_norm.yg
     n20, n11, n02 = moments_norm.n20, moments_norm.n11, moments_norm.n02
-    return _moment_rows(a, xg, yg, n20, n11, n02, A, B, C)
+    L = np.empty((3, 6))
+    _moment_rows(a, xg, yg, n20, n11, n02, A, B, C, 1.0, 1.0, L, 0)
+    return L
 
 
+@kernel
 def _moment_rows(
     a: float,
     xg: float,
@@ -147,29 +159,34 @@ def _moment_rows(
     A: float,
     B: float,
     C: float,
-) -> np.ndarray:
+    fx: float,
+    fy: float,
+    L: np.ndarray,
+    r: int,
+):
+    """Chaumette's rows of ``x_g, y_g, a`` (the module docstring) from the normalised moments,
+    scaled to pixels by ``fx, fy`` and ``fx fy`` (1 for normalised units), written into
+    ``L[r:r + 3]``."""
     izg = A * xg + B * yg + C
-    return np.array(
-        [
-            [
-                -izg,
-                0.0,
-                xg * izg + 4.0 * (A * n20 + B * n11),
-                xg * yg + 4.0 * n11,
-                -(1.0 + xg * xg + 4.0 * n20),
-                yg,
-            ],
-            [
-                0.0,
-                -izg,
-                yg * izg + 4.0 * (A * n11 + B * n02),
-                1.0 + yg * yg + 4.0 * n02,
-                -xg * yg - 4.0 * n11,
-                -xg,
-            ],
-            [-a * A, -a * B, a * (3.0 * izg - C), 3.0 * a * yg, -3.0 * a * xg, 0.0],
-        ]
-    )
+    fa = fx * fy * a
+    L[r, 0] = -fx * izg
+    L[r, 1] = 0.0
+    L[r, 2] = fx * (xg * izg + 4.0 * (A * n20 + B * n11))
+    L[r, 3] = fx * (xg * yg + 4.0 * n11)
+    L[r, 4] = -fx * (1.0 + xg * xg + 4.0 * n20)
+    L[r, 5] = fx * yg
+    L[r + 1, 0] = 0.0
+    L[r + 1, 1] = -fy * izg
+    L[r + 1, 2] = fy * (yg * izg + 4.0 * (A * n11 + B * n02))
+    L[r + 1, 3] = fy * (1.0 + yg * yg + 4.0 * n02)
+    L[r + 1, 4] = -fy * (xg * yg + 4.0 * n11)
+    L[r + 1, 5] = -fy * xg
+    L[r + 2, 0] = -fa * A
+    L[r + 2, 1] = -fa * B
+    L[r + 2, 2] = fa * (3.0 * izg - C)
+    L[r + 2, 3] = 3.0 * fa * yg
+    L[r + 2, 4] = -3.0 * fa * xg
+    L[r + 2, 5] = 0.0
 
 
 def plane_coefficients(normal_cam: npt.ArrayLike, d_cam: float) -> tuple[float, float, float]:
@@ -237,24 +254,30 @@ def raw_moment_interaction(
     Returns:
         ``L_mij`` with ``d m_ij / dt = L_mij [v; w]`` (camera twist in the camera frame).
     """
-    mm = np.asarray(m, dtype=float).tolist()
-    return np.array(_moment_row(mm, i, j, A, B, C))
+    mm = np.asarray(m, dtype=float)
+    if mm.ndim != 2 or i < 0 or j < 0 or mm.shape[0] < i + 2 or mm.shape[1] < j + 2:
+        raise VisionError(f"raw moments up to order {i + j + 1} needed for the row of m_{i}{j}")
+    row = np.empty(6)
+    _moment_row(mm, int(i), int(j), float(A), float(B), float(C), row)
+    return row
 
 
-def _moment_row(m: list, i: int, j: int, A: float, B: float, C: float) -> list[float]:
-    def g(k: int, l_: int) -> float:
-        return m[k][l_] if k >= 0 and l_ >= 0 else 0.0
+@kernel
+def _mget(m: np.ndarray, k: int, l_: int) -> float:
+    return m[k, l_] if k >= 0 and l_ >= 0 else 0.0
 
-    mij = m[i][j]
+
+@kernel
+def _moment_row(m: np.ndarray, i: int, j: int, A: float, B: float, C: float, out: np.ndarray):
+    """Chaumette's row of the raw moment ``m_ij`` (the module docstring) into ``out`` (6,)."""
+    mij = m[i, j]
     n = i + j + 3
-    return [
-        -i * (A * mij + B * g(i - 1, j + 1) + C * g(i - 1, j)) - A * mij,
-        -j * (A * g(i + 1, j - 1) + B * mij + C * g(i, j - 1)) - B * mij,
-        n * (A * m[i + 1][j] + B * m[i][j + 1] + C * mij) - C * mij,
-        n * m[i][j + 1] + j * g(i, j - 1),
-        -n * m[i + 1][j] - i * g(i - 1, j),
-        i * g(i - 1, j + 1) - j * g(i + 1, j - 1),
-    ]
+    out[0] = -i * (A * mij + B * _mget(m, i - 1, j + 1) + C * _mget(m, i - 1, j)) - A * mij
+    out[1] = -j * (A * _mget(m, i + 1, j - 1) + B * mij + C * _mget(m, i, j - 1)) - B * mij
+    out[2] = n * (A * m[i + 1, j] + B * m[i, j + 1] + C * mij) - C * mij
+    out[3] = n * m[i, j + 1] + j * _mget(m, i, j - 1)
+    out[4] = -n * m[i + 1, j] - i * _mget(m, i - 1, j)
+    out[5] = i * _mget(m, i - 1, j + 1) - j * _mget(m, i + 1, j - 1)
 
 
 def orientation_interaction(
@@ -272,27 +295,45 @@ def orientation_interaction(
         ``(alpha, L_alpha)``, ``alpha`` in ``(-pi/2, pi/2]``; NaNs when the image has no principal
         axis (``X = Y = 0``).
     """
-    mm = np.asarray(m, dtype=float).tolist()
-    a = mm[0][0]
-    xg, yg = mm[1][0] / a, mm[0][1] / a
-    L00, L10, L01 = (_moment_row(mm, i, j, A, B, C) for i, j in ((0, 0), (1, 0), (0, 1)))
-    L20, L11, L02 = (_moment_row(mm, i, j, A, B, C) for i, j in ((2, 0), (1, 1), (0, 2)))
-    mu20 = mm[2][0] - xg * mm[1][0]
-    mu11 = mm[1][1] - xg * mm[0][1]
-    mu02 = mm[0][2] - yg * mm[0][1]
+    mm = np.asarray(m, dtype=float)
+    if mm.ndim != 2 or mm.shape[0] < 4 or mm.shape[1] < 4:
+        raise VisionError(f"raw moments up to order 3 needed, got shape {mm.shape}")
+    row = np.empty(6)
+    alpha = _orientation_row(mm, float(A), float(B), float(C), float(fx), float(fy), row)
+    return alpha, row
+
+
+@kernel
+def _orientation_row(
+    m: np.ndarray, A: float, B: float, C: float, fx: float, fy: float, out: np.ndarray
+) -> float:
+    """:func:`orientation_interaction` writing ``L_alpha`` into ``out`` (6,); returns ``alpha``
+    (NaN, and a NaN row, without a principal axis)."""
+    a = m[0, 0]
+    xg, yg = m[1, 0] / a, m[0, 1] / a
+    Lm = np.empty((6, 6))  # rows of m00, m10, m01, m20, m11, m02
+    _moment_row(m, 0, 0, A, B, C, Lm[0])
+    _moment_row(m, 1, 0, A, B, C, Lm[1])
+    _moment_row(m, 0, 1, A, B, C, Lm[2])
+    _moment_row(m, 2, 0, A, B, C, Lm[3])
+    _moment_row(m, 1, 1, A, B, C, Lm[4])
+    _moment_row(m, 0, 2, A, B, C, Lm[5])
+    mu20 = m[2, 0] - xg * m[1, 0]
+    mu11 = m[1, 1] - xg * m[0, 1]
+    mu02 = m[0, 2] - yg * m[0, 1]
     fxx, fyy, fxy = fx * fx, fy * fy, fx * fy
     X = fxx * mu20 - fyy * mu02
     Y = 2.0 * fxy * mu11
     den = X * X + Y * Y
     if den == 0.0:
-        return math.nan, np.full(6, math.nan)
+        out[:] = math.nan
+        return math.nan
     xx, xy, yy = xg * xg, xg * yg, yg * yg
-    row = []
     for k in range(6):
-        d20 = L20[k] - 2.0 * xg * L10[k] + xx * L00[k]
-        d11 = L11[k] - yg * L10[k] - xg * L01[k] + xy * L00[k]
-        d02 = L02[k] - 2.0 * yg * L01[k] + yy * L00[k]
+        d20 = Lm[3, k] - 2.0 * xg * Lm[1, k] + xx * Lm[0, k]
+        d11 = Lm[4, k] - yg * Lm[1, k] - xg * Lm[2, k] + xy * Lm[0, k]
+        d02 = Lm[5, k] - 2.0 * yg * Lm[2, k] + yy * Lm[0, k]
         dX = fxx * d20 - fyy * d02
         dY = 2.0 * fxy * d11
-        row.append(0.5 * (X * dY - Y * dX) / den)
-    return 0.5 * math.atan2(Y, X), np.array(row)
+        out[k] = 0.5 * (X * dY - Y * dX) / den
+    return 0.5 * math.atan2(Y, X)

@@ -70,8 +70,10 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 from reactionless.errors import VisionError
+from reactionless.jit import kernel
 
 __all__ = [
     "Moments",
@@ -297,21 +299,29 @@ def image_moments(
     )
 
 
-def raw_moments_3(points: list[list[float]]) -> np.ndarray:
+def raw_moments_3(points: npt.ArrayLike) -> np.ndarray:
     """Raw moments up to order 3 of a simple polygon about the origin, by Green's theorem.
 
     Args:
-        points: the ``k >= 3`` vertices ``[x, y]`` in boundary order (either orientation), plain
-            floats (the per-call cost matters in the planner's inner loop; numpy's overhead
-            would dominate for four vertices).
+        points: the ``k >= 3`` vertices ``[x, y]`` (k, 2) in boundary order (either orientation).
 
     Returns:
         (4, 4) array ``m[i, j] = m_ij`` for ``i + j <= 3`` (zero above), in the units of the
         coordinates; the region's moments (negated sums when the vertices run clockwise).
     """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
+        raise VisionError(f"polygon vertices must have shape (k, 2), got {pts.shape}")
+    return _raw_moments_3(pts, pts.shape[0])
+
+
+@kernel
+def _raw_moments_3(pts: np.ndarray, k: int) -> np.ndarray:
+    """:func:`raw_moments_3` of the first ``k`` rows of ``pts``."""
     s00 = s10 = s01 = s20 = s11 = s02 = s30 = s21 = s12 = s03 = 0.0
-    xp, yp = points[-1]
-    for xq, yq in points:
+    xp, yp = pts[k - 1, 0], pts[k - 1, 1]
+    for i in range(k):
+        xq, yq = pts[i, 0], pts[i, 1]
         c = xp * yq - xq * yp
         xx, yy = xp * xq, yp * yq
         s00 += c
@@ -350,6 +360,12 @@ def unwrap_half_turn(alpha: float, reference: float | None) -> float:
     """The representative ``alpha + k pi`` nearest ``reference`` [rad] (``alpha`` itself when
     ``reference`` is ``None`` or not finite): an orientation made continuous along a motion by
     carrying the previous value as the reference."""
-    if reference is None or not math.isfinite(reference) or not math.isfinite(alpha):
+    return _unwrap(float(alpha), math.nan if reference is None else float(reference))
+
+
+@kernel
+def _unwrap(alpha: float, reference: float) -> float:
+    """:func:`unwrap_half_turn` with a NaN ``reference`` for none (ties: to even ``k``)."""
+    if not math.isfinite(reference) or not math.isfinite(alpha):
         return alpha
-    return alpha + math.pi * round((reference - alpha) / math.pi)
+    return alpha + math.pi * np.rint((reference - alpha) / math.pi)

@@ -8,13 +8,14 @@ plane ``1/Z = A x + B y + C`` of the target in the camera frame, and Chaumette's
 ``x_g, y_g, a`` (``interaction.py``), the orientation row (``interaction.orientation_interaction``)
 and the point rows of a corner, all converted to pixels.
 
-How it is computed (issue 13, measured): the projection of every corner of every camera is one
-batched matrix product (the targets are padded to the same corner count by repeating their last
-corner; the copies are never read). Everything per camera after that is a handful of scalars per
-corner, done on Python floats: at this size NumPy's per-call overhead (~1-5 us per call) costs
-more than the arithmetic. The feature vectors and interaction matrices of all cameras are then one
-array each, and each :class:`Observation` holds views of them. ``numba`` was measured and not
-used: importing it alone takes ~0.9 s, more than a whole ``plan --max-iterations 1``.
+How it is computed (issue 13, measured): one compiled kernel (:mod:`reactionless.jit`) does
+every camera: the projection of each corner, the moments, the plane and the rows (the row
+formulas are the kernels of ``interaction.py``, the third-order moments that of ``moments.py``:
+one implementation each), writing the feature vector and interaction matrix of all cameras into
+one array each, of which each :class:`Observation` holds views. The targets are padded to the
+same corner count by repeating their last corner (the copies are never read). Before it, the
+same loops on Python floats cost ~100 us per evaluation of two cameras, more than the
+arithmetic: NumPy's per-call overhead (~1-5 us per call) dominates at this size.
 
 Failure is flagged, never raised: ``in_front`` false when a corner has ``Z <= 0`` (depths are
 then clamped to ``Z_MIN`` for the projection, so the numbers stay finite but are meaningless; a
@@ -35,10 +36,11 @@ import numpy as np
 import pinocchio as pin
 
 from reactionless.errors import VisionError
+from reactionless.jit import kernel
 from reactionless.vision.camera import PinholeCamera
 from reactionless.vision.features import FeatureSpec
-from reactionless.vision.interaction import orientation_interaction
-from reactionless.vision.moments import Moments, raw_moments_3, unwrap_half_turn
+from reactionless.vision.interaction import _moment_rows, _orientation_row, _point_rows
+from reactionless.vision.moments import Moments, _raw_moments_3, _unwrap
 from reactionless.vision.target import PlanarTarget
 
 __all__ = ["Observation", "Views", "observe", "Z_MIN"]
@@ -134,15 +136,22 @@ class Views:
                 for t, k in zip(self.targets, self._k, strict=True)
             ]
         ).reshape(len(self.targets), kmax, 3)
-        self._fc = np.array([[c.fx, c.fy] for c in self.cameras]).reshape(-1, 1, 2)
-        self._cc = np.array([[c.cx, c.cy] for c in self.cameras]).reshape(-1, 1, 2)
-        # image border [px]: (width - 0.5, height - 0.5), the lower one is -0.5
-        self._hi = np.array([[c.width - 0.5, c.height - 0.5] for c in self.cameras]).reshape(
-            -1, 1, 2
+        self._ks = np.array(self._k, dtype=np.int64)
+        # per camera: (fx, fy, cx, cy) [px], the image border (width - 0.5, height - 0.5) [px]
+        # (the lower one is -0.5), the target plane (n_w, d) with n_w . X = d [m], the
+        # orientation flag and the corner feature (-1: none)
+        self._intr = np.array([[c.fx, c.fy, c.cx, c.cy] for c in self.cameras]).reshape(-1, 4)
+        self._hi = np.array([[c.width - 0.5, c.height - 0.5] for c in self.cameras]).reshape(-1, 2)
+        self._planes = np.array(
+            [[*t.normal.tolist(), float(t.offset)] for t in self.targets]
+        ).reshape(-1, 4)
+        self._orient = np.array([sp.orientation for sp in self.specs], dtype=np.bool_)
+        self._corner = np.array(
+            [-1 if sp.corner is None else sp.corner for sp in self.specs], dtype=np.int64
         )
-        self._planes = [
-            (t.normal.tolist(), float(t.offset)) for t in self.targets
-        ]  # (n_w, d): n_w . X = d on the target [m]
+        self._no_refs = np.full(len(self.cameras), math.nan)
+        ends = np.cumsum([sp.size for sp in self.specs]).tolist()
+        self._bounds = list(zip([0, *ends[:-1]], ends, strict=True))
 
     def observe(
         self, poses: Sequence[pin.SE3], alpha_refs: Sequence[float | None] | None = None
@@ -169,167 +178,179 @@ class Views:
             ``in_front`` / ``in_image`` / ``visible``), and the stacked feature vector (m,) and
             interaction rows (m, 6) of all cameras, of which the observations hold views.
         """
-        C = len(self.cameras)
-        R = H[:, :3, :3]
-        # rows: R^T (X_w - p), camera frame [m], all cameras in one batched product
-        P = np.matmul(self._corners - H[:, None, :3, 3], R)
-        xy = P[:, :, :2] / np.maximum(P[:, :, 2:], Z_MIN)  # normalised coordinates
-        px = xy * self._fc + self._cc
-        Z = P[:, :, 2]
-        xy_l, R_l, p_l, Z_l = xy.tolist(), R.tolist(), H[:, :3, 3].tolist(), Z.tolist()
-        # (the padding repeats a corner: it changes no minimum below)
-        front = (Z.min(axis=1) > 0.0).tolist()
-        insets = np.minimum(px + 0.5, self._hi - px).min(axis=(1, 2)).tolist()
-        vals: list[float] = []
-        rows: list[list[float]] = []
-        parts = []
-        refs = alpha_refs if alpha_refs is not None else (None,) * C
-        for c in range(C):
-            k = self._k[c]
-            n0 = len(vals)
-            mom, plane = _camera_rows(
-                xy_l[c][:k],
-                Z_l[c],
-                R_l[c],
-                p_l[c],
-                self._planes[c],
-                self.cameras[c],
-                self.specs[c],
-                refs[c],
-                vals,
-                rows,
-            )
-            parts.append((n0, len(vals), k, mom, plane, insets[c]))
-        values = np.array(vals)
-        L = np.array(rows).reshape(len(vals), 6)
-        obs = tuple(
-            Observation(
-                spec=self.specs[c],
-                values=values[a:b],
-                L=L[a:b],
-                corners_px=px[c, :k],
-                depths=Z[c, :k],
-                points_cam=P[c, :k],
-                moments_norm=mom,
-                plane=plane,
-                in_front=front[c],
-                in_image=inset >= 0.0,
-                inset=inset,
-            )
-            for c, (a, b, k, mom, plane, inset) in enumerate(parts)
+        refs = (
+            self._no_refs
+            if alpha_refs is None
+            else np.array([math.nan if r is None else r for r in alpha_refs], dtype=float)
         )
-        return obs, values, L
+        values, L, P, px, info = _observe(
+            np.ascontiguousarray(H, dtype=float),
+            self._corners,
+            self._ks,
+            self._planes,
+            self._intr,
+            self._hi,
+            self._orient,
+            self._corner,
+            refs,
+            self.m,
+        )
+        obs = []
+        rows = info.tolist()
+        for c, (a, b) in enumerate(self._bounds):
+            k = self._k[c]
+            m00, m10, m01, m20, m11, m02, c20, c11, c02, pA, pB, pC, front, inset = rows[c]
+            obs.append(
+                Observation(
+                    spec=self.specs[c],
+                    values=values[a:b],
+                    L=L[a:b],
+                    corners_px=px[c, :k],
+                    depths=P[c, :k, 2],
+                    points_cam=P[c, :k],
+                    moments_norm=Moments(m00, m10, m01, m20, m11, m02, (c20, c11, c02)),
+                    plane=(pA, pB, pC),
+                    in_front=front > 0.0,
+                    in_image=inset >= 0.0,
+                    inset=inset,
+                )
+            )
+        return tuple(obs), values, L
 
 
-def _camera_rows(
-    pts: list[list[float]],
-    depths: list[float],
-    R: list[list[float]],
-    p: list[float],
-    target_plane: tuple[list[float], float],
-    cam: PinholeCamera,
-    spec: FeatureSpec,
-    alpha_ref: float | None,
-    vals: list[float],
-    rows: list[list[float]],
-) -> tuple[Moments, tuple[float, float, float]]:
-    """One camera's features and interaction rows (pixels), appended to ``vals`` and ``rows``,
-    from its projected corners ``pts`` (normalised coordinates) and their ``depths`` [m];
-    returns its moments (normalised coordinates) and target plane ``(A, B, C)`` [1/m]."""
-    # Exact moments of the projected polygon, Green's theorem, about the first vertex.
-    x0, y0 = pts[0]
-    xp = yp = 0.0
-    s00 = s10 = s01 = s20 = s11 = s02 = 0.0
-    for xa, ya in pts[1:] + pts[:1]:
-        xq = xa - x0
-        yq = ya - y0
-        c = xp * yq - xq * yp
-        s00 += c
-        s10 += (xp + xq) * c
-        s01 += (yp + yq) * c
-        s20 += (xp * xp + xp * xq + xq * xq) * c
-        s02 += (yp * yp + yp * yq + yq * yq) * c
-        s11 += (xp * (yq + 2.0 * yp) + xq * (2.0 * yq + yp)) * c
-        xp, yp = xq, yq
-    if s00 < 0.0:  # clockwise image polygon: the region's moments are the negated sums
-        s00, s10, s01, s20, s11, s02 = -s00, -s10, -s01, -s20, -s11, -s02
-    a = 0.5 * s00
-    if a > 0.0:
-        gx = s10 / (3.0 * s00)  # (s10 / 6) / a
-        gy = s01 / (3.0 * s00)
-        n20 = s20 / (6.0 * s00) - gx * gx  # (s20 / 12) / a - gx^2
-        n11 = s11 / (12.0 * s00) - gx * gy  # (s11 / 24) / a - gx gy
-        n02 = s02 / (6.0 * s00) - gy * gy
-    else:  # edge-on or collapsed: centroid of the vertices, no spread
-        gx = sum(q[0] for q in pts) / len(pts) - x0
-        gy = sum(q[1] for q in pts) / len(pts) - y0
-        n20 = n11 = n02 = 0.0
-    xg = gx + x0
-    yg = gy + y0
+@kernel
+def _observe(
+    H: np.ndarray,
+    corners: np.ndarray,
+    ks: np.ndarray,
+    planes: np.ndarray,
+    intr: np.ndarray,
+    hi: np.ndarray,
+    orient: np.ndarray,
+    corner: np.ndarray,
+    refs: np.ndarray,
+    m: int,
+):
+    """Every camera's projection, moments, features and interaction rows (pixels), in one call:
+    ``(values (m,), L (m, 6), P (C, kmax, 3) camera-frame corners [m], px (C, kmax, 2) [px],
+    info (C, 14))``, one row of ``info`` per camera: the normalised moments ``m00, m10, m01,
+    m20, m11, m02, mu20, mu11, mu02``, the plane ``A, B, C`` [1/m], ``in_front`` (1.0 or 0.0)
+    and ``inset`` [px] (one array: each array returned costs a boxing). Rows of ``P`` and ``px``
+    past a camera's corner count are zero. Arguments: the arrays :class:`Views` keeps (its
+    ``__init__``), ``refs`` the orientation references [rad] (NaN: none) and ``m`` the feature
+    count."""
+    C, kmax = corners.shape[0], corners.shape[1]
+    values = np.empty(m)
+    L = np.empty((m, 6))
+    P = np.zeros((C, kmax, 3))
+    px = np.zeros((C, kmax, 2))
+    info = np.empty((C, 14))
+    xy = np.empty((kmax, 2))
+    r = 0
+    for c in range(C):
+        k = ks[c]
+        fx, fy, cx, cy = intr[c, 0], intr[c, 1], intr[c, 2], intr[c, 3]
+        # rows: R^T (X_w - p), camera frame [m]; normalised coordinates and pixels
+        zmin = math.inf
+        ins = math.inf
+        for i in range(k):
+            d0 = corners[c, i, 0] - H[c, 0, 3]
+            d1 = corners[c, i, 1] - H[c, 1, 3]
+            d2 = corners[c, i, 2] - H[c, 2, 3]
+            for j in range(3):
+                P[c, i, j] = d0 * H[c, 0, j] + d1 * H[c, 1, j] + d2 * H[c, 2, j]
+            Z = P[c, i, 2]
+            Zs = Z if Z > Z_MIN else Z_MIN
+            x = P[c, i, 0] / Zs
+            y = P[c, i, 1] / Zs
+            xy[i, 0], xy[i, 1] = x, y
+            u = x * fx + cx
+            v = y * fy + cy
+            px[c, i, 0], px[c, i, 1] = u, v
+            zmin = min(zmin, Z)
+            ins = min(ins, u + 0.5, v + 0.5, hi[c, 0] - u, hi[c, 1] - v)
+        info[c, 12] = 1.0 if zmin > 0.0 else 0.0
+        info[c, 13] = ins
 
-    # Target plane in the camera frame: n_c = R^T n, d_c = d - n.p; 1/Z = A x + B y + C.
-    (nx, ny, nz), d = target_plane
-    d_c = d - (nx * p[0] + ny * p[1] + nz * p[2])
-    if d_c == 0.0:
-        d_c = _D_MIN
-    A = (nx * R[0][0] + ny * R[1][0] + nz * R[2][0]) / d_c
-    B = (nx * R[0][1] + ny * R[1][1] + nz * R[2][1]) / d_c
-    C = (nx * R[0][2] + ny * R[1][2] + nz * R[2][2]) / d_c
-
-    # Chaumette 2004 rows for xg, yg, a (see interaction.py), scaled to pixels in place.
-    fx, fy, cx, cy = cam.fx, cam.fy, cam.cx, cam.cy
-    fxy = fx * fy
-    izg = A * xg + B * yg + C
-    fa = fxy * a
-    rows.append(
-        [
-            -fx * izg,
-            0.0,
-            fx * (xg * izg + 4.0 * (A * n20 + B * n11)),
-            fx * (xg * yg + 4.0 * n11),
-            -fx * (1.0 + xg * xg + 4.0 * n20),
-            fx * yg,
-        ]
-    )
-    rows.append(
-        [
-            0.0,
-            -fy * izg,
-            fy * (yg * izg + 4.0 * (A * n11 + B * n02)),
-            fy * (1.0 + yg * yg + 4.0 * n02),
-            -fy * (xg * yg + 4.0 * n11),
-            -fy * xg,
-        ]
-    )
-    rows.append([-fa * A, -fa * B, fa * (3.0 * izg - C), 3.0 * fa * yg, -3.0 * fa * xg, 0.0])
-    vals += (fx * xg + cx, fy * yg + cy, fa)
-    if spec.orientation:
-        # Orientation in pixels and its row (Chaumette 2004; interaction.orientation_interaction)
+        # Exact moments of the projected polygon, Green's theorem, about the first vertex.
+        x0, y0 = xy[0, 0], xy[0, 1]
+        xp = yp = 0.0
+        s00 = s10 = s01 = s20 = s11 = s02 = 0.0
+        for i in range(1, k + 1):
+            ii = i if i < k else 0
+            xq = xy[ii, 0] - x0
+            yq = xy[ii, 1] - y0
+            e = xp * yq - xq * yp
+            s00 += e
+            s10 += (xp + xq) * e
+            s01 += (yp + yq) * e
+            s20 += (xp * xp + xp * xq + xq * xq) * e
+            s02 += (yp * yp + yp * yq + yq * yq) * e
+            s11 += (xp * (yq + 2.0 * yp) + xq * (2.0 * yq + yp)) * e
+            xp, yp = xq, yq
+        if s00 < 0.0:  # clockwise image polygon: the region's moments are the negated sums
+            s00, s10, s01, s20, s11, s02 = -s00, -s10, -s01, -s20, -s11, -s02
+        a = 0.5 * s00
         if a > 0.0:
-            alpha, L_alpha = orientation_interaction(raw_moments_3(pts), A, B, C, fx, fy)
-            alpha = unwrap_half_turn(alpha, alpha_ref)
-            rows.append(L_alpha.tolist())
-        else:
-            alpha = math.nan
-            rows.append([math.nan] * 6)
-        vals.append(alpha)
-    corner = spec.corner
-    if corner is not None:
-        xi, yi = pts[corner]
-        iz = 1.0 / max(depths[corner], Z_MIN)
-        rows.append([-fx * iz, 0.0, fx * xi * iz, fx * xi * yi, -fx * (1.0 + xi * xi), fx * yi])
-        rows.append([0.0, -fy * iz, fy * yi * iz, fy * (1.0 + yi * yi), -fy * xi * yi, -fy * xi])
-        vals += (fx * xi + cx, fy * yi + cy)
-    moments = Moments(
-        m00=a,
-        m10=a * xg,
-        m01=a * yg,
-        m20=a * (n20 + xg * xg),
-        m11=a * (n11 + xg * yg),
-        m02=a * (n02 + yg * yg),
-        centred=(a * n20, a * n11, a * n02),
-    )
-    return moments, (A, B, C)
+            gx = s10 / (3.0 * s00)  # (s10 / 6) / a
+            gy = s01 / (3.0 * s00)
+            n20 = s20 / (6.0 * s00) - gx * gx  # (s20 / 12) / a - gx^2
+            n11 = s11 / (12.0 * s00) - gx * gy  # (s11 / 24) / a - gx gy
+            n02 = s02 / (6.0 * s00) - gy * gy
+        else:  # edge-on or collapsed: centroid of the vertices, no spread
+            gx = 0.0
+            gy = 0.0
+            for i in range(k):
+                gx += xy[i, 0]
+                gy += xy[i, 1]
+            gx = gx / k - x0
+            gy = gy / k - y0
+            n20 = n11 = n02 = 0.0
+        xg = gx + x0
+        yg = gy + y0
+
+        # Target plane in the camera frame: n_c = R^T n, d_c = d - n.p; 1/Z = A x + B y + C.
+        nx, ny, nz, d = planes[c, 0], planes[c, 1], planes[c, 2], planes[c, 3]
+        d_c = d - (nx * H[c, 0, 3] + ny * H[c, 1, 3] + nz * H[c, 2, 3])
+        if d_c == 0.0:
+            d_c = _D_MIN
+        A = (nx * H[c, 0, 0] + ny * H[c, 1, 0] + nz * H[c, 2, 0]) / d_c
+        B = (nx * H[c, 0, 1] + ny * H[c, 1, 1] + nz * H[c, 2, 1]) / d_c
+        Cc = (nx * H[c, 0, 2] + ny * H[c, 1, 2] + nz * H[c, 2, 2]) / d_c
+        info[c, 9], info[c, 10], info[c, 11] = A, B, Cc
+
+        # Chaumette 2004 rows for xg, yg, a (interaction.py), in pixels
+        _moment_rows(a, xg, yg, n20, n11, n02, A, B, Cc, fx, fy, L, r)
+        values[r] = fx * xg + cx
+        values[r + 1] = fy * yg + cy
+        values[r + 2] = fx * fy * a
+        r += 3
+        if orient[c]:  # orientation in pixels and its row (interaction.orientation_interaction)
+            if a > 0.0:
+                alpha = _orientation_row(_raw_moments_3(xy, k), A, B, Cc, fx, fy, L[r])
+                values[r] = _unwrap(alpha, refs[c])
+            else:
+                L[r, :] = math.nan
+                values[r] = math.nan
+            r += 1
+        ic = corner[c]
+        if ic >= 0:
+            xi, yi = xy[ic, 0], xy[ic, 1]
+            Zi = P[c, ic, 2]
+            _point_rows(xi, yi, 1.0 / (Zi if Zi > Z_MIN else Z_MIN), fx, fy, L, r)
+            values[r] = fx * xi + cx
+            values[r + 1] = fy * yi + cy
+            r += 2
+        info[c, 0] = a
+        info[c, 1] = a * xg
+        info[c, 2] = a * yg
+        info[c, 3] = a * (n20 + xg * xg)
+        info[c, 4] = a * (n11 + xg * yg)
+        info[c, 5] = a * (n02 + yg * yg)
+        info[c, 6] = a * n20
+        info[c, 7] = a * n11
+        info[c, 8] = a * n02
+    return values, L, P, px, info
 
 
 def observe(
