@@ -28,14 +28,13 @@ below, so the guard is now at least as strict).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg.lapack import dgesdd as _gesdd
 
 from reactionless.errors import NumericalError, OptionsError
-from reactionless.jit import kernel
+from reactionless.servo.kernels import _qr_pinv
 
 __all__ = ["PinvPolicy", "qr_pinv", "svd_pinv"]
 
@@ -109,97 +108,3 @@ def qr_pinv(
         raise ValueError(f"qr_pinv needs a wide matrix (m, n), 0 < m <= n, got {A.shape}")
     ok, A_pinv, r, d = _qr_pinv(A, policy.guard_rcond)
     return (A_pinv, r, d) if ok else None
-
-
-@kernel
-def _qr_pinv(A: np.ndarray, guard: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`qr_pinv` as ``(ok, A_pinv, r, d)``: Householder QR of ``T = (D A)^T`` (n, m)
-    (LAPACK's ``dgeqr2`` reflectors: ``beta = -sign(alpha) |x|``), the exact 1-norm reciprocal
-    condition number ``1 / (|R|_1 |R^{-1}|_1)`` of ``R`` (LAPACK's ``dtrcon`` estimates the same
-    number from below: the guard is at least as strict) from the explicit ``R^{-1}``, and
-    ``A^+ = Q R^{-T} D``. ``ok`` false where the guard refuses, a row is zero or ``A`` is not
-    finite (the other outputs are then meaningless)."""
-    m, n = A.shape
-    A_pinv = np.zeros((n, m))
-    rdiag = np.zeros(m)
-    d = np.empty(m)
-    T = np.empty((n, m))
-    for i in range(m):
-        s = 0.0
-        for j in range(n):
-            s += A[i, j] * A[i, j]
-        if not (s > 0.0 and math.isfinite(s)):  # a zero row, NaN or inf
-            return False, A_pinv, rdiag, d
-        d[i] = 1.0 / math.sqrt(s)
-        for j in range(n):
-            T[j, i] = A[i, j] * d[i]
-    tau = np.zeros(m)
-    for j in range(m):  # reflector j annihilates T[j+1:, j]
-        xn = 0.0
-        for i in range(j + 1, n):
-            xn += T[i, j] * T[i, j]
-        alpha = T[j, j]
-        if xn == 0.0:
-            continue  # tau = 0: H_j = I
-        beta = -math.copysign(math.sqrt(alpha * alpha + xn), alpha)
-        tau[j] = (beta - alpha) / beta
-        scale = 1.0 / (alpha - beta)
-        for i in range(j + 1, n):
-            T[i, j] *= scale
-        T[j, j] = beta
-        for c in range(j + 1, m):  # H_j T[j:, c], v = [1; T[j+1:, j]]
-            w = T[j, c]
-            for i in range(j + 1, n):
-                w += T[i, j] * T[i, c]
-            w *= tau[j]
-            T[j, c] -= w
-            for i in range(j + 1, n):
-                T[i, c] -= w * T[i, j]
-    # R^{-1} (upper triangular) by back substitution, and the 1-norms of R and R^{-1}
-    Ri = np.zeros((m, m))
-    nR = 0.0
-    for c in range(m):
-        if T[c, c] == 0.0:
-            return False, A_pinv, rdiag, d
-        rdiag[c] = T[c, c]
-        col = 0.0
-        for i in range(c + 1):
-            col += abs(T[i, c])
-        nR = max(nR, col)
-    for c in range(m):
-        Ri[c, c] = 1.0 / T[c, c]
-        for i in range(c - 1, -1, -1):
-            t = 0.0
-            for k in range(i + 1, c + 1):
-                t += T[i, k] * Ri[k, c]
-            Ri[i, c] = -t / T[i, i]
-    nRi = 0.0
-    for c in range(m):
-        col = 0.0
-        for i in range(c + 1):
-            col += abs(Ri[i, c])
-        nRi = max(nRi, col)
-    if not 1.0 / (nR * nRi) >= guard:
-        return False, A_pinv, rdiag, d
-    # Q (n, m) = H_0 ... H_{m-1} [I; 0], then A^+ = Q R^{-T} D
-    Q = np.zeros((n, m))
-    for j in range(m):
-        Q[j, j] = 1.0
-    for j in range(m - 1, -1, -1):
-        if tau[j] == 0.0:
-            continue
-        for c in range(j, m):
-            w = Q[j, c]
-            for i in range(j + 1, n):
-                w += T[i, j] * Q[i, c]
-            w *= tau[j]
-            Q[j, c] -= w
-            for i in range(j + 1, n):
-                Q[i, c] -= w * T[i, j]
-    for i in range(n):
-        for c in range(m):
-            t = 0.0
-            for k in range(c, m):
-                t += Q[i, k] * Ri[c, k]
-            A_pinv[i, c] = t * d[c]
-    return True, A_pinv, rdiag, d

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from reactionless.errors import NumericalError
-from reactionless.jit import kernel
-from reactionless.servo.pinv import PinvPolicy, _qr_pinv, svd_pinv
+from reactionless.servo.kernels import _fast_map, _stacked_products
+from reactionless.servo.pinv import PinvPolicy, svd_pinv
 
 __all__ = ["ReactionlessLaw", "ReactionlessMap", "ReactionlessSolution", "modified_image_jacobian"]
 
@@ -51,28 +51,6 @@ def modified_image_jacobian(
     Ls = tuple(np.ascontiguousarray(L, dtype=float) for L in interaction)
     Gs = tuple(np.ascontiguousarray(G, dtype=float) for G in generalized_jacobians)
     return _stacked_products(Ls, Gs)
-
-
-@kernel
-def _stacked_products(Ls, Gs) -> np.ndarray:
-    """The vertical stack of ``Ls[k] @ Gs[k]`` (tuples of C-ordered 2-D arrays)."""
-    rows = 0
-    for L in Ls:
-        rows += L.shape[0]
-    n = Gs[0].shape[1]
-    out = np.empty((rows, n))
-    pos = 0
-    for k in range(len(Ls)):
-        L = Ls[k]
-        G = Gs[k]
-        for i in range(L.shape[0]):
-            for c in range(n):
-                t = 0.0
-                for j in range(L.shape[1]):
-                    t += L[i, j] * G[j, c]
-                out[pos + i, c] = t
-        pos += L.shape[0]
-    return out
 
 
 @dataclass(frozen=True)
@@ -169,22 +147,3 @@ class ReactionlessLaw:
         """``mu = sqrt(det(J_s J_s^T))`` (eq. 9) [(kg m^2)^3] at one configuration (the ``mu``
         of :meth:`map`, its one implementation)."""
         return self.map(J1, coupling_inertia).mu
-
-
-@kernel
-def _fast_map(J1: np.ndarray, Ibm: np.ndarray, guard: float) -> tuple[bool, np.ndarray, float]:
-    """The fast path of :meth:`ReactionlessLaw.map`: ``(ok, J_r (n, m) C order, mu)`` from one
-    QR factorisation of ``[J1; I~_bm]`` (``pinv._qr_pinv``; ``ok`` false where it refuses).
-    ``mu = |prod r[m:]| / prod d[m:]`` (module docstring)."""
-    m, n = J1.shape
-    A = np.empty((m + Ibm.shape[0], n))
-    A[:m] = J1
-    A[m:] = Ibm
-    ok, A_pinv, r, d = _qr_pinv(A, guard)
-    J_r = np.ascontiguousarray(A_pinv[:, :m])
-    num = 1.0
-    den = 1.0
-    for i in range(m, A.shape[0]):
-        num *= r[i]
-        den *= d[i]
-    return ok, J_r, abs(num) / den

@@ -74,8 +74,8 @@ import numpy as np
 import numpy.typing as npt
 
 from reactionless.errors import VisionError
-from reactionless.jit import kernel
 from reactionless.vision.camera import PinholeCamera
+from reactionless.vision.kernels import _moment_row, _moment_rows, _orientation_row, _point_rows
 from reactionless.vision.moments import Moments
 
 __all__ = [
@@ -112,24 +112,6 @@ def point_interaction(x: npt.ArrayLike, y: npt.ArrayLike, Z: npt.ArrayLike) -> n
     return L
 
 
-@kernel
-def _point_rows(x: float, y: float, iz: float, fx: float, fy: float, L: np.ndarray, r: int):
-    """The two rows of a point (normalised ``x, y``, inverse depth ``iz`` [1/m]) scaled to
-    pixels by ``fx, fy`` (1 for normalised units), written into ``L[r]`` and ``L[r + 1]``."""
-    L[r, 0] = -fx * iz
-    L[r, 1] = 0.0
-    L[r, 2] = fx * x * iz
-    L[r, 3] = fx * x * y
-    L[r, 4] = -fx * (1.0 + x * x)
-    L[r, 5] = fx * y
-    L[r + 1, 0] = 0.0
-    L[r + 1, 1] = -fy * iz
-    L[r + 1, 2] = fy * y * iz
-    L[r + 1, 3] = fy * (1.0 + y * y)
-    L[r + 1, 4] = -fy * x * y
-    L[r + 1, 5] = -fy * x
-
-
 def moment_interaction(moments_norm: Moments, A: float, B: float, C: float) -> np.ndarray:
     """Interaction matrix (3, 6) of ``[x_g, y_g, a]`` for a planar object (Chaumette 2004).
 
@@ -146,47 +128,6 @@ def moment_interaction(moments_norm: Moments, A: float, B: float, C: float) -> n
     L = np.empty((3, 6))
     _moment_rows(a, xg, yg, n20, n11, n02, A, B, C, 1.0, 1.0, L, 0)
     return L
-
-
-@kernel
-def _moment_rows(
-    a: float,
-    xg: float,
-    yg: float,
-    n20: float,
-    n11: float,
-    n02: float,
-    A: float,
-    B: float,
-    C: float,
-    fx: float,
-    fy: float,
-    L: np.ndarray,
-    r: int,
-):
-    """Chaumette's rows of ``x_g, y_g, a`` (the module docstring) from the normalised moments,
-    scaled to pixels by ``fx, fy`` and ``fx fy`` (1 for normalised units), written into
-    ``L[r:r + 3]``."""
-    izg = A * xg + B * yg + C
-    fa = fx * fy * a
-    L[r, 0] = -fx * izg
-    L[r, 1] = 0.0
-    L[r, 2] = fx * (xg * izg + 4.0 * (A * n20 + B * n11))
-    L[r, 3] = fx * (xg * yg + 4.0 * n11)
-    L[r, 4] = -fx * (1.0 + xg * xg + 4.0 * n20)
-    L[r, 5] = fx * yg
-    L[r + 1, 0] = 0.0
-    L[r + 1, 1] = -fy * izg
-    L[r + 1, 2] = fy * (yg * izg + 4.0 * (A * n11 + B * n02))
-    L[r + 1, 3] = fy * (1.0 + yg * yg + 4.0 * n02)
-    L[r + 1, 4] = -fy * (xg * yg + 4.0 * n11)
-    L[r + 1, 5] = -fy * xg
-    L[r + 2, 0] = -fa * A
-    L[r + 2, 1] = -fa * B
-    L[r + 2, 2] = fa * (3.0 * izg - C)
-    L[r + 2, 3] = 3.0 * fa * yg
-    L[r + 2, 4] = -3.0 * fa * xg
-    L[r + 2, 5] = 0.0
 
 
 def plane_coefficients(normal_cam: npt.ArrayLike, d_cam: float) -> tuple[float, float, float]:
@@ -262,24 +203,6 @@ def raw_moment_interaction(
     return row
 
 
-@kernel
-def _mget(m: np.ndarray, k: int, l_: int) -> float:
-    return m[k, l_] if k >= 0 and l_ >= 0 else 0.0
-
-
-@kernel
-def _moment_row(m: np.ndarray, i: int, j: int, A: float, B: float, C: float, out: np.ndarray):
-    """Chaumette's row of the raw moment ``m_ij`` (the module docstring) into ``out`` (6,)."""
-    mij = m[i, j]
-    n = i + j + 3
-    out[0] = -i * (A * mij + B * _mget(m, i - 1, j + 1) + C * _mget(m, i - 1, j)) - A * mij
-    out[1] = -j * (A * _mget(m, i + 1, j - 1) + B * mij + C * _mget(m, i, j - 1)) - B * mij
-    out[2] = n * (A * m[i + 1, j] + B * m[i, j + 1] + C * mij) - C * mij
-    out[3] = n * m[i, j + 1] + j * _mget(m, i, j - 1)
-    out[4] = -n * m[i + 1, j] - i * _mget(m, i - 1, j)
-    out[5] = i * _mget(m, i - 1, j + 1) - j * _mget(m, i + 1, j - 1)
-
-
 def orientation_interaction(
     m: npt.ArrayLike, A: float, B: float, C: float, fx: float = 1.0, fy: float = 1.0
 ) -> tuple[float, np.ndarray]:
@@ -301,39 +224,3 @@ def orientation_interaction(
     row = np.empty(6)
     alpha = _orientation_row(mm, float(A), float(B), float(C), float(fx), float(fy), row)
     return alpha, row
-
-
-@kernel
-def _orientation_row(
-    m: np.ndarray, A: float, B: float, C: float, fx: float, fy: float, out: np.ndarray
-) -> float:
-    """:func:`orientation_interaction` writing ``L_alpha`` into ``out`` (6,); returns ``alpha``
-    (NaN, and a NaN row, without a principal axis)."""
-    a = m[0, 0]
-    xg, yg = m[1, 0] / a, m[0, 1] / a
-    Lm = np.empty((6, 6))  # rows of m00, m10, m01, m20, m11, m02
-    _moment_row(m, 0, 0, A, B, C, Lm[0])
-    _moment_row(m, 1, 0, A, B, C, Lm[1])
-    _moment_row(m, 0, 1, A, B, C, Lm[2])
-    _moment_row(m, 2, 0, A, B, C, Lm[3])
-    _moment_row(m, 1, 1, A, B, C, Lm[4])
-    _moment_row(m, 0, 2, A, B, C, Lm[5])
-    mu20 = m[2, 0] - xg * m[1, 0]
-    mu11 = m[1, 1] - xg * m[0, 1]
-    mu02 = m[0, 2] - yg * m[0, 1]
-    fxx, fyy, fxy = fx * fx, fy * fy, fx * fy
-    X = fxx * mu20 - fyy * mu02
-    Y = 2.0 * fxy * mu11
-    den = X * X + Y * Y
-    if den == 0.0:
-        out[:] = math.nan
-        return math.nan
-    xx, xy, yy = xg * xg, xg * yg, yg * yg
-    for k in range(6):
-        d20 = Lm[3, k] - 2.0 * xg * Lm[1, k] + xx * Lm[0, k]
-        d11 = Lm[4, k] - yg * Lm[1, k] - xg * Lm[2, k] + xy * Lm[0, k]
-        d02 = Lm[5, k] - 2.0 * yg * Lm[2, k] + yy * Lm[0, k]
-        dX = fxx * d20 - fyy * d02
-        dY = 2.0 * fxy * d11
-        out[k] = 0.5 * (X * dY - Y * dX) / den
-    return 0.5 * math.atan2(Y, X)

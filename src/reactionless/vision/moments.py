@@ -73,7 +73,7 @@ import numpy as np
 import numpy.typing as npt
 
 from reactionless.errors import VisionError
-from reactionless.jit import kernel
+from reactionless.vision.kernels import _raw_moments_3, _unwrap
 
 __all__ = [
     "Moments",
@@ -315,36 +315,6 @@ def raw_moments_3(points: npt.ArrayLike) -> np.ndarray:
     return _raw_moments_3(pts, pts.shape[0])
 
 
-@kernel
-def _raw_moments_3(pts: np.ndarray, k: int) -> np.ndarray:
-    """:func:`raw_moments_3` of the first ``k`` rows of ``pts``."""
-    s00 = s10 = s01 = s20 = s11 = s02 = s30 = s21 = s12 = s03 = 0.0
-    xp, yp = pts[k - 1, 0], pts[k - 1, 1]
-    for i in range(k):
-        xq, yq = pts[i, 0], pts[i, 1]
-        c = xp * yq - xq * yp
-        xx, yy = xp * xq, yp * yq
-        s00 += c
-        s10 += (xp + xq) * c
-        s01 += (yp + yq) * c
-        s20 += (xp * xp + xx + xq * xq) * c
-        s02 += (yp * yp + yy + yq * yq) * c
-        s11 += (xp * (yq + 2.0 * yp) + xq * (2.0 * yq + yp)) * c
-        s30 += (xp + xq) * (xp * xp + xq * xq) * c
-        s03 += (yp + yq) * (yp * yp + yq * yq) * c
-        s21 += (xp * xp * (3.0 * yp + yq) + 2.0 * xx * (yp + yq) + xq * xq * (yp + 3.0 * yq)) * c
-        s12 += (yp * yp * (3.0 * xp + xq) + 2.0 * yy * (xp + xq) + yq * yq * (xp + 3.0 * xq)) * c
-        xp, yp = xq, yq
-    sign = -1.0 if s00 < 0.0 else 1.0
-    m = np.zeros((4, 4))
-    m[0, 0] = sign * s00 / 2.0
-    m[1, 0], m[0, 1] = sign * s10 / 6.0, sign * s01 / 6.0
-    m[2, 0], m[1, 1], m[0, 2] = sign * s20 / 12.0, sign * s11 / 24.0, sign * s02 / 12.0
-    m[3, 0], m[2, 1] = sign * s30 / 20.0, sign * s21 / 60.0
-    m[1, 2], m[0, 3] = sign * s12 / 60.0, sign * s03 / 20.0
-    return m
-
-
 def orientation(mu20: float, mu11: float, mu02: float) -> float:
     """Orientation ``alpha = atan2(2 mu11, mu20 - mu02) / 2`` [rad] in ``(-pi/2, pi/2]`` of a
     region with centred moments ``mu20, mu11, mu02`` (Chaumette 2004): the angle of its major
@@ -361,11 +331,3 @@ def unwrap_half_turn(alpha: float, reference: float | None) -> float:
     ``reference`` is ``None`` or not finite): an orientation made continuous along a motion by
     carrying the previous value as the reference."""
     return _unwrap(float(alpha), math.nan if reference is None else float(reference))
-
-
-@kernel
-def _unwrap(alpha: float, reference: float) -> float:
-    """:func:`unwrap_half_turn` with a NaN ``reference`` for none (ties: to even ``k``)."""
-    if not math.isfinite(reference) or not math.isfinite(alpha):
-        return alpha
-    return alpha + math.pi * np.rint((reference - alpha) / math.pi)

@@ -36,19 +36,13 @@ import numpy as np
 import pinocchio as pin
 
 from reactionless.errors import VisionError
-from reactionless.jit import kernel
 from reactionless.vision.camera import PinholeCamera
 from reactionless.vision.features import FeatureSpec
-from reactionless.vision.interaction import _moment_rows, _orientation_row, _point_rows
-from reactionless.vision.moments import Moments, _raw_moments_3, _unwrap
+from reactionless.vision.kernels import Z_MIN, _observe
+from reactionless.vision.moments import Moments
 from reactionless.vision.target import PlanarTarget
 
 __all__ = ["Observation", "Views", "observe", "Z_MIN"]
-
-Z_MIN = 1e-9
-"""Depth [m] substituted for ``Z < Z_MIN`` (a corner behind, or nearly at, the camera: flagged)."""
-_D_MIN = 1e-12
-"""Plane offset [m] substituted for an exactly zero one (camera centre on the target plane)."""
 
 _DEFAULT_SPEC = FeatureSpec()
 
@@ -158,6 +152,7 @@ class Views:
     ) -> tuple[tuple[Observation, ...], np.ndarray, np.ndarray]:
         """:meth:`observe_placements` from camera poses as ``pin.SE3``."""
         H = np.array([M.homogeneous for M in poses]).reshape(len(self.cameras), 4, 4)
+        H.setflags(write=False)  # as RobotState.camera_placements: one compiled kernel for both
         return self.observe_placements(H, alpha_refs)
 
     def observe_placements(
@@ -216,141 +211,6 @@ class Views:
                 )
             )
         return tuple(obs), values, L
-
-
-@kernel
-def _observe(
-    H: np.ndarray,
-    corners: np.ndarray,
-    ks: np.ndarray,
-    planes: np.ndarray,
-    intr: np.ndarray,
-    hi: np.ndarray,
-    orient: np.ndarray,
-    corner: np.ndarray,
-    refs: np.ndarray,
-    m: int,
-):
-    """Every camera's projection, moments, features and interaction rows (pixels), in one call:
-    ``(values (m,), L (m, 6), P (C, kmax, 3) camera-frame corners [m], px (C, kmax, 2) [px],
-    info (C, 14))``, one row of ``info`` per camera: the normalised moments ``m00, m10, m01,
-    m20, m11, m02, mu20, mu11, mu02``, the plane ``A, B, C`` [1/m], ``in_front`` (1.0 or 0.0)
-    and ``inset`` [px] (one array: each array returned costs a boxing). Rows of ``P`` and ``px``
-    past a camera's corner count are zero. Arguments: the arrays :class:`Views` keeps (its
-    ``__init__``), ``refs`` the orientation references [rad] (NaN: none) and ``m`` the feature
-    count."""
-    C, kmax = corners.shape[0], corners.shape[1]
-    values = np.empty(m)
-    L = np.empty((m, 6))
-    P = np.zeros((C, kmax, 3))
-    px = np.zeros((C, kmax, 2))
-    info = np.empty((C, 14))
-    xy = np.empty((kmax, 2))
-    r = 0
-    for c in range(C):
-        k = ks[c]
-        fx, fy, cx, cy = intr[c, 0], intr[c, 1], intr[c, 2], intr[c, 3]
-        # rows: R^T (X_w - p), camera frame [m]; normalised coordinates and pixels
-        zmin = math.inf
-        ins = math.inf
-        for i in range(k):
-            d0 = corners[c, i, 0] - H[c, 0, 3]
-            d1 = corners[c, i, 1] - H[c, 1, 3]
-            d2 = corners[c, i, 2] - H[c, 2, 3]
-            for j in range(3):
-                P[c, i, j] = d0 * H[c, 0, j] + d1 * H[c, 1, j] + d2 * H[c, 2, j]
-            Z = P[c, i, 2]
-            Zs = Z if Z > Z_MIN else Z_MIN
-            x = P[c, i, 0] / Zs
-            y = P[c, i, 1] / Zs
-            xy[i, 0], xy[i, 1] = x, y
-            u = x * fx + cx
-            v = y * fy + cy
-            px[c, i, 0], px[c, i, 1] = u, v
-            zmin = min(zmin, Z)
-            ins = min(ins, u + 0.5, v + 0.5, hi[c, 0] - u, hi[c, 1] - v)
-        info[c, 12] = 1.0 if zmin > 0.0 else 0.0
-        info[c, 13] = ins
-
-        # Exact moments of the projected polygon, Green's theorem, about the first vertex.
-        x0, y0 = xy[0, 0], xy[0, 1]
-        xp = yp = 0.0
-        s00 = s10 = s01 = s20 = s11 = s02 = 0.0
-        for i in range(1, k + 1):
-            ii = i if i < k else 0
-            xq = xy[ii, 0] - x0
-            yq = xy[ii, 1] - y0
-            e = xp * yq - xq * yp
-            s00 += e
-            s10 += (xp + xq) * e
-            s01 += (yp + yq) * e
-            s20 += (xp * xp + xp * xq + xq * xq) * e
-            s02 += (yp * yp + yp * yq + yq * yq) * e
-            s11 += (xp * (yq + 2.0 * yp) + xq * (2.0 * yq + yp)) * e
-            xp, yp = xq, yq
-        if s00 < 0.0:  # clockwise image polygon: the region's moments are the negated sums
-            s00, s10, s01, s20, s11, s02 = -s00, -s10, -s01, -s20, -s11, -s02
-        a = 0.5 * s00
-        if a > 0.0:
-            gx = s10 / (3.0 * s00)  # (s10 / 6) / a
-            gy = s01 / (3.0 * s00)
-            n20 = s20 / (6.0 * s00) - gx * gx  # (s20 / 12) / a - gx^2
-            n11 = s11 / (12.0 * s00) - gx * gy  # (s11 / 24) / a - gx gy
-            n02 = s02 / (6.0 * s00) - gy * gy
-        else:  # edge-on or collapsed: centroid of the vertices, no spread
-            gx = 0.0
-            gy = 0.0
-            for i in range(k):
-                gx += xy[i, 0]
-                gy += xy[i, 1]
-            gx = gx / k - x0
-            gy = gy / k - y0
-            n20 = n11 = n02 = 0.0
-        xg = gx + x0
-        yg = gy + y0
-
-        # Target plane in the camera frame: n_c = R^T n, d_c = d - n.p; 1/Z = A x + B y + C.
-        nx, ny, nz, d = planes[c, 0], planes[c, 1], planes[c, 2], planes[c, 3]
-        d_c = d - (nx * H[c, 0, 3] + ny * H[c, 1, 3] + nz * H[c, 2, 3])
-        if d_c == 0.0:
-            d_c = _D_MIN
-        A = (nx * H[c, 0, 0] + ny * H[c, 1, 0] + nz * H[c, 2, 0]) / d_c
-        B = (nx * H[c, 0, 1] + ny * H[c, 1, 1] + nz * H[c, 2, 1]) / d_c
-        Cc = (nx * H[c, 0, 2] + ny * H[c, 1, 2] + nz * H[c, 2, 2]) / d_c
-        info[c, 9], info[c, 10], info[c, 11] = A, B, Cc
-
-        # Chaumette 2004 rows for xg, yg, a (interaction.py), in pixels
-        _moment_rows(a, xg, yg, n20, n11, n02, A, B, Cc, fx, fy, L, r)
-        values[r] = fx * xg + cx
-        values[r + 1] = fy * yg + cy
-        values[r + 2] = fx * fy * a
-        r += 3
-        if orient[c]:  # orientation in pixels and its row (interaction.orientation_interaction)
-            if a > 0.0:
-                alpha = _orientation_row(_raw_moments_3(xy, k), A, B, Cc, fx, fy, L[r])
-                values[r] = _unwrap(alpha, refs[c])
-            else:
-                L[r, :] = math.nan
-                values[r] = math.nan
-            r += 1
-        ic = corner[c]
-        if ic >= 0:
-            xi, yi = xy[ic, 0], xy[ic, 1]
-            Zi = P[c, ic, 2]
-            _point_rows(xi, yi, 1.0 / (Zi if Zi > Z_MIN else Z_MIN), fx, fy, L, r)
-            values[r] = fx * xi + cx
-            values[r + 1] = fy * yi + cy
-            r += 2
-        info[c, 0] = a
-        info[c, 1] = a * xg
-        info[c, 2] = a * yg
-        info[c, 3] = a * (n20 + xg * xg)
-        info[c, 4] = a * (n11 + xg * yg)
-        info[c, 5] = a * (n02 + yg * yg)
-        info[c, 6] = a * n20
-        info[c, 7] = a * n11
-        info[c, 8] = a * n02
-    return values, L, P, px, info
 
 
 def observe(
