@@ -187,18 +187,27 @@ def _summary(runs: list[dict]) -> dict:
     }
 
 
-def startup(repeat: int) -> dict:
+def startup(repeat: int, cold: bool = True) -> dict:
     """Wall time of ``reactionless plan --max-iterations 1`` in a fresh interpreter (imports,
-    scenario, one iteration, the plan file), median of ``repeat`` runs."""
+    scenario, one iteration, the plan file), median of ``repeat`` runs with the compiled kernels
+    in numba's on-disk cache; with ``cold``, also one run with an empty cache (``NUMBA_CACHE_DIR``
+    a fresh directory: the first run after installing, which compiles them)."""
     times = []
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "reactionless.cli", "plan", "--max-iterations", "1"]
         cmd += ["--quiet", "--out", str(Path(tmp) / "p.npz")]
+        subprocess.run(cmd, capture_output=True, check=False, cwd=tmp)  # the cache filled
         for _ in range(repeat):
             t = time.perf_counter()
             subprocess.run(cmd, capture_output=True, check=False, cwd=tmp)
             times.append(time.perf_counter() - t)
-    return {"runs_s": times, "median_s": statistics.median(times)}
+        out = {"runs_s": times, "median_s": statistics.median(times), "cold_s": None}
+        if cold:
+            env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba-cache")}
+            t = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=False, cwd=tmp, env=env)
+            out["cold_s"] = time.perf_counter() - t
+    return out
 
 
 def default_preset(seeds: int, warm: bool = True) -> dict:
@@ -423,8 +432,16 @@ def report(res: dict) -> str:
         f"| vision: projection, exact moments and interaction matrix of both targets | {f['vision_us']:.1f} |",
         f"| the two pseudo-inverses of the law (SVD of J1 6x14 and of J_s 3x14) | {f['pseudo_inverses_us']:.1f} |",
         f"| **floor (all three)** | **{f['floor_us']:.1f}** |",
-        f"| (not in the floor) the law as evaluated now: one QR of [J1; I~_bm] | {f['law_map_us']:.1f} |",
+        f"| (not in the floor) the law as evaluated now: one compiled QR of [J1; I~_bm] | {f['law_map_us']:.1f} |",
         f"| (not in the floor) one whole `EyeInHandSystem.evaluate` | {f['system_evaluate_us']:.1f} |",
+        "",
+        "How one evaluation is computed: Pinocchio (CRBA with the joint Jacobians, frame "
+        "placements, the camera Jacobians) in Python, everything after it in compiled kernels "
+        "(numba, `reactionless/jit.py`): the momentum maps and generalized Jacobians "
+        "(`robot/model.py`), every camera's projection, moments, features and interaction rows "
+        "in one call (`vision/kernels.py`), `J1 = L_m J_g` and the law's QR pseudo-inverse with "
+        "its conditioning guard (`servo/kernels.py`; the SVD fallback stays in LAPACK). The "
+        "floor's vision is the library's, so it is compiled too.",
         "",
         f"Planner, symmetric scenario, 6 features, paper preset: **{p['per_evaluation_us_median']:.0f} "
         f"µs per law evaluation** ({ratio:.2f}x the floor), "
@@ -447,7 +464,13 @@ def report(res: dict) -> str:
         "",
         f"`reactionless plan --max-iterations 1` in a fresh interpreter (imports, scenario, one "
         f"iteration, the plan file; no plotting code is imported without `--figures`): "
-        f"**{st['median_s']:.2f} s** (median of {len(st['runs_s'])}).",
+        f"**{st['median_s']:.2f} s** (median of {len(st['runs_s'])}; the compiled kernels loaded "
+        "from numba's on-disk cache)"
+        + (
+            f"; the first run after installing, which compiles them: {st['cold_s']:.1f} s."
+            if st.get("cold_s") is not None
+            else "."
+        ),
         "",
         "## Where an iteration goes (cProfile, one plan)",
         "",
@@ -549,7 +572,7 @@ def main(argv: list[str] | None = None) -> int:
         ("floor", lambda: floor(200 if q else 3000)),
         ("table_rows", lambda: table_rows(seeds, warm=not q)),
         ("default_preset", lambda: default_preset(seeds, warm=not q)),
-        ("startup", lambda: startup(1 if q else 5)),
+        ("startup", lambda: startup(1 if q else 5, cold=not q)),
         ("stages", stage_breakdown),
         (
             "tree_scaling",

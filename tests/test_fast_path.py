@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import random_configuration
+from reactionless.errors import NumericalError
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.model import builtin_urdf
 from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
@@ -192,6 +193,23 @@ def test_non_finite_or_zero_rows_are_refused_without_a_warning(bad):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no "invalid value" from scaling a bad row
         assert qr_pinv(A) is None
+
+
+def test_the_law_hands_bad_rows_to_the_svd(robot):
+    """``ReactionlessLaw.map`` on a J1 with a zero row: the fast path refuses and the SVD gives
+    the reference's rank-deficient law (no exception from the refused factor's unset numbers);
+    a non-finite J1 is a NumericalError."""
+    C = robot.evaluate(robot.home()).coupling_inertia
+    J1 = np.random.default_rng(1307).normal(size=(6, 14)) * 100.0
+    J1[2] = 0.0
+    mp = ReactionlessLaw().map(J1, C)
+    J_r, mu, r1, r2 = law_reference(J1, C)
+    assert (mp.primary_rank, mp.secondary_rank) == (r1, r2) == (5, 3)
+    np.testing.assert_array_equal(mp.J_r, J_r)
+    assert mp.mu == mu
+    J1[2, 4] = np.nan
+    with pytest.raises(NumericalError):
+        ReactionlessLaw().map(J1, C)
 
 
 def test_one_camera_system_builds_and_is_reactionless(robots):

@@ -26,7 +26,15 @@ from reactionless.vision import specs_from_names
 
 def versions() -> dict[str, str]:
     out = {}
-    for pkg in ("reactionless", "pin", "numpy", "scipy", "opencv-python-headless", "matplotlib"):
+    for pkg in (
+        "reactionless",
+        "pin",
+        "numpy",
+        "scipy",
+        "numba",
+        "opencv-python-headless",
+        "matplotlib",
+    ):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:

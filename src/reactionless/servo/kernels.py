@@ -121,6 +121,8 @@ def _fast_map(J1: np.ndarray, Ibm: np.ndarray, guard: float) -> tuple[bool, np.n
             A[m + i, c] = Ibm[i, c]
     ok, A_pinv, r, d = _qr_pinv(A, guard)
     J_r = np.empty((n, m))
+    if not ok:  # (r and d may be unset)
+        return False, J_r, 0.0
     for i in range(n):
         for c in range(m):
             J_r[i, c] = A_pinv[i, c]
