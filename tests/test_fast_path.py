@@ -212,6 +212,26 @@ def test_the_law_hands_bad_rows_to_the_svd(robot):
         ReactionlessLaw().map(J1, C)
 
 
+@pytest.mark.parametrize("policy", [PinvPolicy(guard_rcond=2.0), PinvPolicy(damping=1e-3)])
+def test_an_evaluation_off_the_fast_path_is_the_law_of_its_j1(robot, policy):
+    """``EyeInHandSystem.evaluate`` where the compiled fast path does not apply (a guard no
+    matrix passes; a damped policy): J1 is still ``L_m J_g`` (against a product of the
+    reference's rows), and the law and ``B_r`` are ``ReactionlessLaw.map`` of that J1 and
+    ``base_map @ J_r``."""
+    rng = np.random.default_rng(1308)
+    q = random_configuration(robot, rng)
+    base = system_seeing_targets(robot, q, rng, FeatureSpec())
+    system = EyeInHandSystem(robot, base.mounts, base.specs, ReactionlessLaw(policy))
+    st = system.evaluate(q)
+    ref = observations_reference(system, q)
+    J1 = np.vstack([r["L"] @ G for r, G in zip(ref, st.robot.generalized_jacobians, strict=True)])
+    assert _rel(st.J1, J1) < RTOL
+    mp = system.law.map(st.J1, st.robot.coupling_inertia)
+    np.testing.assert_array_equal(st.law.J_r, mp.J_r)
+    assert st.mu == mp.mu
+    np.testing.assert_array_equal(st.B_r, st.robot.base_map @ mp.J_r)
+
+
 def test_one_camera_system_builds_and_is_reactionless(robots):
     robot = robots["one"]
     rng = np.random.default_rng(1306)

@@ -72,6 +72,8 @@ class RobotState:
         camera_jacobians: LOCAL frame Jacobians (6, nv) of each camera (twist in camera frame).
         generalized_jacobians: ``J_g,k`` (6, n): camera twist in the camera frame per unit joint
             rate along the momentum-conserving motion (Umetani-Yoshida generalized Jacobian).
+        generalized_stack: (6k, n) every camera's ``J_g,k`` stacked, camera order (the
+            ``generalized_jacobians`` are its row blocks).
     """
 
     q: np.ndarray
@@ -82,6 +84,7 @@ class RobotState:
     camera_placements: np.ndarray
     camera_jacobians: tuple[np.ndarray, ...]
     generalized_jacobians: tuple[np.ndarray, ...]
+    generalized_stack: np.ndarray
 
     @cached_property
     def camera_poses(self) -> tuple[pin.SE3, ...]:
@@ -269,6 +272,7 @@ class FreeFloatingRobot:
             H,
             tuple(J[6 * i : 6 * i + 6] for i in range(k)),
             tuple(G[6 * i : 6 * i + 6] for i in range(k)),
+            G,
         )
 
     def base_map(self, q: np.ndarray) -> np.ndarray:

@@ -1,7 +1,8 @@
 """The compiled kernels of the servo layer (issue 13; :mod:`reactionless.jit`): the QR
-pseudo-inverse of ``pinv.py`` (its docstring: the method and the guard), the law's fast path and
-the stacked products ``J1 = L_m J_g`` of ``reactionless.py``. One file, because a kernel calls
-only kernels of its own file (numba's cache is invalidated per source file; ``vision/kernels.py``).
+pseudo-inverse of ``pinv.py`` (its docstring: the method and the guard), and the law's fast
+path, the block products ``J1 = L_m J_g`` and a system's whole law in one call
+(``reactionless.py``). One file, because a kernel calls only kernels of its own file (numba's
+cache is invalidated per source file; ``vision/kernels.py``).
 """
 
 from __future__ import annotations
@@ -135,22 +136,43 @@ def _fast_map(J1: np.ndarray, Ibm: np.ndarray, guard: float) -> tuple[bool, np.n
 
 
 @kernel
-def _stacked_products(Ls, Gs) -> np.ndarray:
-    """The vertical stack of ``Ls[k] @ Gs[k]`` (tuples of C-ordered 2-D arrays)."""
-    rows = 0
-    for L in Ls:
-        rows += L.shape[0]
-    n = Gs[0].shape[1]
-    out = np.empty((rows, n))
-    pos = 0
-    for k in range(len(Ls)):
-        L = Ls[k]
-        G = Gs[k]
-        for i in range(L.shape[0]):
+def _block_products(L: np.ndarray, starts: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """``J1 = L_m J_g`` (m, n) for the block-diagonal ``L_m``: rows ``starts[k]:starts[k + 1]``
+    of the stacked interaction rows ``L`` (m, 6) times camera ``k``'s rows ``6k:6k + 6`` of the
+    stacked generalized Jacobians ``G`` (6C, n)."""
+    n = G.shape[1]
+    J1 = np.empty((L.shape[0], n))
+    for k in range(starts.shape[0] - 1):
+        for i in range(starts[k], starts[k + 1]):
             for c in range(n):
                 t = 0.0
-                for j in range(L.shape[1]):
-                    t += L[i, j] * G[j, c]
-                out[pos + i, c] = t
-        pos += L.shape[0]
-    return out
+                for j in range(6):
+                    t += L[i, j] * G[6 * k + j, c]
+                J1[i, c] = t
+    return J1
+
+
+@kernel
+def _system_law(
+    L: np.ndarray,
+    starts: np.ndarray,
+    G: np.ndarray,
+    Ibm: np.ndarray,
+    base_map: np.ndarray,
+    guard: float,
+) -> tuple[np.ndarray, bool, np.ndarray, float, np.ndarray]:
+    """``(J1, ok, J_r, mu, B_r)`` of a system at one configuration in one call:
+    :func:`_block_products`, :func:`_fast_map` and ``B_r = base_map @ J_r`` (6, m; ``ok``
+    false: the fast path refused, ``J_r``, ``mu`` and ``B_r`` are meaningless)."""
+    J1 = _block_products(L, starts, G)
+    ok, J_r, mu = _fast_map(J1, Ibm, guard)
+    m = J1.shape[0]
+    B_r = np.zeros((base_map.shape[0], m))
+    if ok:
+        for i in range(base_map.shape[0]):
+            for c in range(m):
+                t = 0.0
+                for k in range(base_map.shape[1]):
+                    t += base_map[i, k] * J_r[k, c]
+                B_r[i, c] = t
+    return J1, ok, J_r, mu, B_r

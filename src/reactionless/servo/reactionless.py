@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reactionless.errors import NumericalError
-from reactionless.servo.kernels import _fast_map, _stacked_products
+from reactionless.servo.kernels import _block_products, _fast_map, _system_law
 from reactionless.servo.pinv import PinvPolicy, svd_pinv
 
 __all__ = ["ReactionlessLaw", "ReactionlessMap", "ReactionlessSolution", "modified_image_jacobian"]
@@ -48,9 +48,14 @@ def modified_image_jacobian(
     """
     if len(interaction) != len(generalized_jacobians):
         raise ValueError("one interaction matrix per camera")
-    Ls = tuple(np.ascontiguousarray(L, dtype=float) for L in interaction)
-    Gs = tuple(np.ascontiguousarray(G, dtype=float) for G in generalized_jacobians)
-    return _stacked_products(Ls, Gs)
+    L = np.concatenate([np.asarray(x, dtype=float).reshape(-1, 6) for x in interaction])
+    G = np.concatenate([np.asarray(x, dtype=float).reshape(6, -1) for x in generalized_jacobians])
+    return _block_products(L, _row_starts(interaction), G)
+
+
+def _row_starts(interaction: Sequence[np.ndarray]) -> np.ndarray:
+    """Offsets (k + 1,) of each camera's rows in the stacked interaction rows."""
+    return np.cumsum([0] + [np.shape(x)[0] for x in interaction]).astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -129,6 +134,34 @@ class ReactionlessLaw:
             raise NumericalError("reactionless law produced non-finite joint rates")
         mu = float(np.prod(sig)) if sig.size == Ibm.shape[0] else 0.0
         return ReactionlessMap(J_r, mu, r1, r2)
+
+    def map_system(
+        self,
+        L: np.ndarray,
+        row_starts: np.ndarray,
+        generalized_stack: np.ndarray,
+        coupling_inertia: np.ndarray,
+        base_map: np.ndarray,
+    ) -> tuple[np.ndarray, ReactionlessMap, np.ndarray]:
+        """``(J1, map, B_r)`` at one configuration of a system: :func:`modified_image_jacobian`,
+        :meth:`map` and the base twist per unit feature rate ``B_r = base_map @ J_r`` (6, m), in
+        one compiled call where the fast path applies (the SVD fallback of :meth:`map`
+        otherwise). ``L`` (m, 6): the stacked interaction rows of every camera, camera ``k``'s
+        rows ``row_starts[k]:row_starts[k + 1]``; ``generalized_stack`` (6k, n): the cameras'
+        ``J_g`` stacked (``RobotState.generalized_stack``); ``base_map`` (6, n) as
+        ``RobotState.base_map``."""
+        Ibm = coupling_inertia
+        m = L.shape[0]
+        if self.pinv.damping == 0.0 and 0 < m + Ibm.shape[0] <= generalized_stack.shape[1]:
+            J1, ok, J_r, mu, B_r = _system_law(
+                L, row_starts, generalized_stack, Ibm, base_map, self.pinv.guard_rcond
+            )
+            if ok:
+                return J1, ReactionlessMap(J_r, mu, m, Ibm.shape[0]), B_r
+        else:
+            J1 = _block_products(L, row_starts, generalized_stack)
+        law = self.map(J1, Ibm)
+        return J1, law, base_map @ law.J_r
 
     def solve(
         self, J1: np.ndarray, coupling_inertia: np.ndarray, s_dot: np.ndarray

@@ -29,7 +29,6 @@ from reactionless.robot import FreeFloatingRobot, RobotState
 from reactionless.servo.reactionless import (
     ReactionlessLaw,
     ReactionlessMap,
-    modified_image_jacobian,
 )
 from reactionless.vision import (
     FeatureSpec,
@@ -158,6 +157,8 @@ class EyeInHandSystem:
                 f"space ({robot.n_joints} joints - 3)"
             )
         self._slices = feature_slices(specs)
+        # each camera's rows in the stacked feature vector: J1 = L_m J_g block by block
+        self._row_starts = np.array([0] + [sl.stop for sl in self._slices], dtype=np.int64)
         self._views = Views([m.camera for m in self.mounts], [m.target for m in self.mounts], specs)
         self._alpha_at = [
             None if sp.alpha_index is None else sl.start + sp.alpha_index
@@ -200,12 +201,13 @@ class EyeInHandSystem:
         """Evaluate configuration ``q``: robot, vision, ``J1`` and the reactionless map;
         ``reference``: the feature vector at the previous configuration of the motion."""
         rs = self.robot.evaluate(q)
-        obs, features, _ = self._views.observe_placements(
+        obs, features, L = self._views.observe_placements(
             rs.camera_placements, self._alpha_refs(reference)
         )
-        J1 = modified_image_jacobian([o.L for o in obs], rs.generalized_jacobians)
-        law = self.law.map(J1, rs.coupling_inertia)
-        return SystemState(rs, obs, features, J1, law, rs.base_map @ law.J_r)
+        J1, law, B_r = self.law.map_system(
+            L, self._row_starts, rs.generalized_stack, rs.coupling_inertia, rs.base_map
+        )
+        return SystemState(rs, obs, features, J1, law, B_r)
 
     def features(self, q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
         """Feature vector seen at ``q`` (kinematics and projection only)."""
