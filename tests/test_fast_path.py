@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import random_configuration
+from reactionless.errors import NumericalError
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.model import builtin_urdf
 from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
@@ -192,6 +193,43 @@ def test_non_finite_or_zero_rows_are_refused_without_a_warning(bad):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no "invalid value" from scaling a bad row
         assert qr_pinv(A) is None
+
+
+def test_the_law_hands_bad_rows_to_the_svd(robot):
+    """``ReactionlessLaw.map`` on a J1 with a zero row: the fast path refuses and the SVD gives
+    the reference's rank-deficient law (no exception from the refused factor's unset numbers);
+    a non-finite J1 is a NumericalError."""
+    C = robot.evaluate(robot.home()).coupling_inertia
+    J1 = np.random.default_rng(1307).normal(size=(6, 14)) * 100.0
+    J1[2] = 0.0
+    mp = ReactionlessLaw().map(J1, C)
+    J_r, mu, r1, r2 = law_reference(J1, C)
+    assert (mp.primary_rank, mp.secondary_rank) == (r1, r2) == (5, 3)
+    np.testing.assert_array_equal(mp.J_r, J_r)
+    assert mp.mu == mu
+    J1[2, 4] = np.nan
+    with pytest.raises(NumericalError):
+        ReactionlessLaw().map(J1, C)
+
+
+@pytest.mark.parametrize("policy", [PinvPolicy(guard_rcond=2.0), PinvPolicy(damping=1e-3)])
+def test_an_evaluation_off_the_fast_path_is_the_law_of_its_j1(robot, policy):
+    """``EyeInHandSystem.evaluate`` where the compiled fast path does not apply (a guard no
+    matrix passes; a damped policy): J1 is still ``L_m J_g`` (against a product of the
+    reference's rows), and the law and ``B_r`` are ``ReactionlessLaw.map`` of that J1 and
+    ``base_map @ J_r``."""
+    rng = np.random.default_rng(1308)
+    q = random_configuration(robot, rng)
+    base = system_seeing_targets(robot, q, rng, FeatureSpec())
+    system = EyeInHandSystem(robot, base.mounts, base.specs, ReactionlessLaw(policy))
+    st = system.evaluate(q)
+    ref = observations_reference(system, q)
+    J1 = np.vstack([r["L"] @ G for r, G in zip(ref, st.robot.generalized_jacobians, strict=True)])
+    assert _rel(st.J1, J1) < RTOL
+    mp = system.law.map(st.J1, st.robot.coupling_inertia)
+    np.testing.assert_array_equal(st.law.J_r, mp.J_r)
+    assert st.mu == mp.mu
+    np.testing.assert_array_equal(st.B_r, st.robot.base_map @ mp.J_r)
 
 
 def test_one_camera_system_builds_and_is_reactionless(robots):

@@ -15,27 +15,26 @@ QR keeps the error at ``eps cond(D A)``, as the SVD does; the normal equations (
 factor of ``A A^T``) were measured and rejected: they square the condition number, and on
 10-feature configurations with ``cond(D J1) ~ 1e4`` left a base rotation 1e-10 of the joint rates
 (the SVD: 2e-13) and ``J_r`` 5e-9 away from the SVD's. The conditioning guard: the factor is used
-only when LAPACK's estimate ``rcond`` of ``R``'s reciprocal 1-norm condition number (``dtrcon``)
+only when the reciprocal 1-norm condition number ``rcond = 1 / (|R|_1 |R^{-1}|_1)`` of ``R``
 is at least ``PinvPolicy.guard_rcond`` (default 1e-5: ``cond(D A) <~ 1e5``, the fast path then
 agrees with the SVD to ~1e-11 relative, and the SVD's truncation ``rtol = 1e-10`` would truncate
 nothing, so both define the same pseudo-inverse), ``A`` is finite and the policy undamped.
-Otherwise the caller falls back to :func:`svd_pinv`.
+Otherwise the caller falls back to :func:`svd_pinv`. The factorisation, ``R^{-1}`` and the
+product are one compiled kernel (:mod:`reactionless.jit`; 9 x 14 is far too small for LAPACK:
+its five calls through SciPy cost ~40 us, mostly call overhead); ``rcond`` is computed exactly
+from the explicit ``R^{-1}`` (LAPACK's ``dtrcon``, used before, estimates ``|R^{-1}|_1`` from
+below, so the guard is now at least as strict).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.blas import dtrmm as _trmm
-from scipy.linalg.lapack import dgeqrf as _geqrf
 from scipy.linalg.lapack import dgesdd as _gesdd
-from scipy.linalg.lapack import dorgqr as _orgqr
-from scipy.linalg.lapack import dtrcon as _trcon
-from scipy.linalg.lapack import dtrtri as _trtri
 
 from reactionless.errors import NumericalError, OptionsError
+from reactionless.servo.kernels import _qr_pinv
 
 __all__ = ["PinvPolicy", "qr_pinv", "svd_pinv"]
 
@@ -104,23 +103,8 @@ def qr_pinv(
     """
     if policy.damping > 0.0:
         return None
-    m = A.shape[0]
-    norms2 = np.einsum("ij,ij->i", A, A)
-    if not (norms2.min() > 0.0 and math.isfinite(norms2.sum())):  # a zero row, NaN or inf
-        return None
-    d = norms2**-0.5
-    qr, tau, _, info = _geqrf((A * d[:, None]).T)  # (n, m), Fortran order: no copy
-    if info != 0:
-        return None
-    rcond, info = _trcon(qr[:m], norm="1")  # reads the upper triangle, R
-    if info != 0 or not rcond >= policy.guard_rcond:
-        return None
-    # R^{-1} from the upper triangle, then Q R^{-T} reading only R^{-1}'s upper triangle (the
-    # reflectors below it are never read); dtrtrs (solving R^T Z = I) was measured at 4-28 ms
-    # per call on a loaded machine (OpenBLAS threads contending), dtrtri in microseconds
-    R_inv, info = _trtri(qr[:m])
-    Q, _, info2 = _orgqr(qr, tau)
-    if info != 0 or info2 != 0:
-        return None
-    A_pinv = _trmm(1.0, R_inv, Q, side=1, trans_a=1)
-    return A_pinv * d, qr.diagonal(), d
+    A = np.ascontiguousarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[0] > A.shape[1] or A.shape[0] == 0:
+        raise ValueError(f"qr_pinv needs a wide matrix (m, n), 0 < m <= n, got {A.shape}")
+    ok, A_pinv, r, d = _qr_pinv(A, policy.guard_rcond)
+    return (A_pinv, r, d) if ok else None

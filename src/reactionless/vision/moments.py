@@ -70,8 +70,10 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 from reactionless.errors import VisionError
+from reactionless.vision.kernels import _raw_moments_3, _unwrap
 
 __all__ = [
     "Moments",
@@ -297,42 +299,20 @@ def image_moments(
     )
 
 
-def raw_moments_3(points: list[list[float]]) -> np.ndarray:
+def raw_moments_3(points: npt.ArrayLike) -> np.ndarray:
     """Raw moments up to order 3 of a simple polygon about the origin, by Green's theorem.
 
     Args:
-        points: the ``k >= 3`` vertices ``[x, y]`` in boundary order (either orientation), plain
-            floats (the per-call cost matters in the planner's inner loop; numpy's overhead
-            would dominate for four vertices).
+        points: the ``k >= 3`` vertices ``[x, y]`` (k, 2) in boundary order (either orientation).
 
     Returns:
         (4, 4) array ``m[i, j] = m_ij`` for ``i + j <= 3`` (zero above), in the units of the
         coordinates; the region's moments (negated sums when the vertices run clockwise).
     """
-    s00 = s10 = s01 = s20 = s11 = s02 = s30 = s21 = s12 = s03 = 0.0
-    xp, yp = points[-1]
-    for xq, yq in points:
-        c = xp * yq - xq * yp
-        xx, yy = xp * xq, yp * yq
-        s00 += c
-        s10 += (xp + xq) * c
-        s01 += (yp + yq) * c
-        s20 += (xp * xp + xx + xq * xq) * c
-        s02 += (yp * yp + yy + yq * yq) * c
-        s11 += (xp * (yq + 2.0 * yp) + xq * (2.0 * yq + yp)) * c
-        s30 += (xp + xq) * (xp * xp + xq * xq) * c
-        s03 += (yp + yq) * (yp * yp + yq * yq) * c
-        s21 += (xp * xp * (3.0 * yp + yq) + 2.0 * xx * (yp + yq) + xq * xq * (yp + 3.0 * yq)) * c
-        s12 += (yp * yp * (3.0 * xp + xq) + 2.0 * yy * (xp + xq) + yq * yq * (xp + 3.0 * xq)) * c
-        xp, yp = xq, yq
-    sign = -1.0 if s00 < 0.0 else 1.0
-    m = np.zeros((4, 4))
-    m[0, 0] = sign * s00 / 2.0
-    m[1, 0], m[0, 1] = sign * s10 / 6.0, sign * s01 / 6.0
-    m[2, 0], m[1, 1], m[0, 2] = sign * s20 / 12.0, sign * s11 / 24.0, sign * s02 / 12.0
-    m[3, 0], m[2, 1] = sign * s30 / 20.0, sign * s21 / 60.0
-    m[1, 2], m[0, 3] = sign * s12 / 60.0, sign * s03 / 20.0
-    return m
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
+        raise VisionError(f"polygon vertices must have shape (k, 2), got {pts.shape}")
+    return _raw_moments_3(pts, pts.shape[0])
 
 
 def orientation(mu20: float, mu11: float, mu02: float) -> float:
@@ -350,6 +330,4 @@ def unwrap_half_turn(alpha: float, reference: float | None) -> float:
     """The representative ``alpha + k pi`` nearest ``reference`` [rad] (``alpha`` itself when
     ``reference`` is ``None`` or not finite): an orientation made continuous along a motion by
     carrying the previous value as the reference."""
-    if reference is None or not math.isfinite(reference) or not math.isfinite(alpha):
-        return alpha
-    return alpha + math.pi * round((reference - alpha) / math.pi)
+    return _unwrap(float(alpha), math.nan if reference is None else float(reference))
