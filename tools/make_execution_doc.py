@@ -335,9 +335,7 @@ file's motion (version 2: the cubic Hermite, the base from momentum conservation
 `python tools/make_execution_doc.py --from-results --drift drift.csv` writes this table (several
 CSV files, parts of the spec run separately, may be given). A Table II row missing below is in
 docs/results.md (`reactionless reproduce`, 20 seeds, verified with the same limit). The `hard`
-suite's rows are in docs/hard.md. `drift_default.csv` holds the rows whose scenarios name the
-`default` preset (`panda-pair`, `ur5-single`, `collision-plate`), run on their own after the
-preset changed.
+suite's rows are in docs/hard.md.
 """
 
 
