@@ -15,12 +15,10 @@ hard suite in 2 s; and the start-up time of ``reactionless plan --max-iterations
 from __future__ import annotations
 
 import argparse
-import cProfile
 import json
 import math
 import os
 import platform
-import pstats
 import statistics
 import subprocess
 import sys
@@ -34,28 +32,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from benchmarks.stages import stage_breakdown
 from reactionless.planner import ImageSpaceRRT, PlannerOptions, Progress
 from reactionless.reproduce import ROWS
 from reactionless.scenario import builtin_scenarios, load_scenario
 from reactionless.servo import svd_pinv
 
 ROOT = Path(__file__).resolve().parents[1]
-#: stage of one iteration -> the functions whose cumulative time it is (file, function name)
-STAGES = {
-    "sampling": [("sampling.py", "sample")],
-    "parent selection": [("criteria.py", "select")],
-    "local planner": [("local_planner.py", "local_plan")],
-    "joint planner: robot (Pinocchio, momentum maps)": [("robot/model.py", "evaluate")],
-    "joint planner: vision (projection, moments, L)": [("vision/views.py", "observe_placements")],
-    "joint planner: law (pseudo-inverses, J1, J_r)": [
-        ("servo/reactionless.py", "map"),
-        ("servo/reactionless.py", "modified_image_jacobian"),
-    ],
-    "integration": [("robot/model.py", "integrate")],
-    "constraints": [("constraints.py", "check"), ("constraints.py", "joints_ok")],
-    "tree insertion": [("tree.py", "add")],
-    "results (backtracking, measured features)": [("rrt.py", "_result")],
-}
 
 
 def machine() -> dict:
@@ -222,33 +205,6 @@ def hard_suite(seeds: int) -> dict:
     for name in builtin_scenarios("hard"):
         out[name] = _summary(_plans(name, None, None, seeds))
     return out
-
-
-def stage_breakdown() -> dict:
-    sc = load_scenario("symmetric")
-    planner = ImageSpaceRRT(sc.system(), replace(sc.options, time_limit=math.inf))
-    prof = cProfile.Profile()
-    prof.enable()
-    res = planner.plan(sc.q_init, sc.desired_features, seed=0)
-    prof.disable()
-    st = pstats.Stats(prof)
-    total = res.stats.wall_time_s
-    acc = {}
-    for stage, funcs in STAGES.items():
-        acc[stage] = 0.0
-        for (fname, _line, func), (_cc, _nc, _tt, ct, _callers) in st.stats.items():
-            if any(fname.endswith(f) and func == g for f, g in funcs):
-                acc[stage] += ct
-    acc["loop, glue and profiler overhead"] = max(0.0, total - sum(acc.values()))
-    it = res.stats.iterations
-    return {
-        "iterations": it,
-        "profiled_total_s": total,
-        "stages": {
-            k: {"share": v / total, "us_per_iteration_profiled": v / it * 1e6}
-            for k, v in sorted(acc.items(), key=lambda kv: -kv[1])
-        },
-    }
 
 
 def growing_planner(iterations: int) -> tuple:
@@ -472,7 +428,7 @@ def report(res: dict) -> str:
             else "."
         ),
         "",
-        "## Where an iteration goes (cProfile, one plan)",
+        "## Where an iteration goes (exclusive time per stage, one plan)",
         "",
         "| stage | share | µs per iteration (under the profiler) |",
         "|---|---|---|",
