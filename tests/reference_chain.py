@@ -6,6 +6,7 @@ inversion. Slow on purpose; tests only (``test_fast_path.py`` checks the library
 from __future__ import annotations
 
 import math
+from decimal import Decimal, getcontext
 
 import numpy as np
 import pinocchio as pin
@@ -189,6 +190,43 @@ def law_reference(J1: np.ndarray, Ibm: np.ndarray) -> tuple[np.ndarray, float, i
     Js_pinv, sig, _, r2 = svd_pinv(Js)
     J_r = J1_pinv - Js_pinv @ (Ibm @ J1_pinv)
     return J_r, float(np.prod(sig)), r1, r2
+
+
+def _gauss(G: list[list[Decimal]], rhs: list[list[Decimal]]) -> tuple[list[list[Decimal]], Decimal]:
+    """``(X, det G)`` with ``G X = rhs`` (Gauss-Jordan, partial pivoting)."""
+    k = len(G)
+    M = [G[i][:] + rhs[i][:] for i in range(k)]
+    det = Decimal(1)
+    for c in range(k):
+        p = max(range(c, k), key=lambda r: abs(M[r][c]))
+        if p != c:
+            M[c], M[p] = M[p], M[c]
+            det = -det
+        det *= M[c][c]
+        inv = 1 / M[c][c]
+        M[c] = [x * inv for x in M[c]]
+        for r in range(k):
+            if r != c and M[r][c] != 0:
+                f = M[r][c]
+                M[r] = [a - f * b for a, b in zip(M[r], M[c], strict=True)]
+    return [row[k:] for row in M], det
+
+
+def law_exact(J1: np.ndarray, Ibm: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(J_r, mu)`` of eq. 6 and 9 at 60 digits (``decimal``; the float64 inputs converted
+    exactly) where ``A = [J1; I~_bm]`` has full row rank: ``J_r`` the first ``m`` columns of
+    ``A^+ = A^T (A A^T)^{-1}``, ``mu = sqrt(det(A A^T) / det(J1 J1^T))`` (the Schur complement
+    of ``J1 J1^T`` is ``J_s J_s^T``). Accurate to ~1e-40 relative up to ``cond(A) ~ 1e15``."""
+    getcontext().prec = 60
+    A = np.concatenate([J1, Ibm])
+    p, n = A.shape
+    m = J1.shape[0]
+    D = [[Decimal(float(x)) for x in row] for row in A]
+    G = [[sum(D[i][k] * D[j][k] for k in range(n)) for j in range(p)] for i in range(p)]
+    X, det_a = _gauss(G, D)
+    _, det_1 = _gauss([row[:m] for row in G[:m]], [[] for _ in range(m)])
+    J_r = np.array([[float(X[c][i]) for c in range(m)] for i in range(n)])
+    return J_r, float((det_a / det_1).sqrt())
 
 
 def observations_reference(system, q: np.ndarray) -> list[dict]:

@@ -16,9 +16,15 @@ from reactionless.errors import NumericalError
 from reactionless.robot import FreeFloatingRobot
 from reactionless.robot.model import builtin_urdf
 from reactionless.servo import CameraMount, EyeInHandSystem, PinvPolicy, ReactionlessLaw
-from reactionless.servo.pinv import qr_pinv
+from reactionless.servo.kernels import _fast_map
+from reactionless.servo.pinv import qr_pinv, svd_pinv
 from reactionless.vision import FeatureSpec, PlanarTarget
-from reference_chain import law_reference, momentum_maps_reference, observations_reference
+from reference_chain import (
+    law_exact,
+    law_reference,
+    momentum_maps_reference,
+    observations_reference,
+)
 from test_chain import system_seeing_targets
 
 RTOL = 1e-10
@@ -148,12 +154,113 @@ def test_the_guard_refuses_a_nearly_singular_law_and_the_svd_takes_over(robot):
     assert not mp.regular
     np.testing.assert_array_equal(mp.J_r, J_r)  # the fallback IS the reference
     assert mp.mu == mu
-    # the guard at its bound: cond(D A) about 1e3 passes, about 1e7 does not
-    good = rng.normal(size=(6, 14))
+    good = rng.normal(size=(6, 14))  # cond(D A) about 1e1: the fast path
     assert qr_pinv(np.concatenate([good, C])) is not None
-    bad = good.copy()
-    bad[-1] = bad[0] + 1e-7 * rng.normal(size=14)
-    assert qr_pinv(np.concatenate([bad, C])) is None
+
+
+def _rcond(A: np.ndarray) -> float:
+    """The guard's number: ``1 / (|R|_1 |R^-1|_1)`` of the row-equilibrated ``A``."""
+    R = np.linalg.qr((A / np.linalg.norm(A, axis=1, keepdims=True)).T, mode="r")
+    return float(1.0 / (np.abs(R).sum(0).max() * np.abs(np.linalg.inv(R)).sum(0).max()))
+
+
+def _with_rcond(A: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``A`` with the smallest singular value of its row-equilibrated form lowered (the rows'
+    norms kept) until the guard's number is in ``[lo, hi]`` (bisection on the condition)."""
+    d = np.linalg.norm(A, axis=1, keepdims=True)
+    U, s, Vt = np.linalg.svd(A / d, full_matrices=False)
+    a, b = 0.0, 16.0  # log10 of the 2-norm condition of D A
+    for _ in range(80):
+        c = 0.5 * (a + b)
+        t = s.copy()
+        t[-1] = s[0] * 10.0**-c
+        B = (U * t) @ Vt * d
+        rc = _rcond(B)
+        if lo <= rc <= hi:
+            return B
+        a, b = (c, b) if rc > hi else (a, c)
+    raise AssertionError(f"no matrix with rc in [{lo}, {hi}]")
+
+
+def test_the_guard_refuses_below_its_bound_where_the_svd_would_keep_every_value():
+    """Rows of equal norm (the truncation bound is then far below the guard): ``rc`` just
+    below ``guard_rcond = 1e-8`` goes to the SVD although the SVD would truncate nothing,
+    ``rc`` just above takes the fast path and agrees with the SVD."""
+    rng = np.random.default_rng(1309)
+    A = rng.normal(size=(9, 14))
+    A /= np.linalg.norm(A, axis=1, keepdims=True)
+    below = _with_rcond(A, 2e-9, 6e-9)
+    assert svd_pinv(below)[3] == 9  # full rank for the SVD: only the guard refuses
+    assert qr_pinv(below) is None
+    above = _with_rcond(A, 1.5e-8, 4e-8)
+    fast = qr_pinv(above)
+    assert fast is not None
+    ref = svd_pinv(above)[0]
+    assert np.linalg.norm(fast[0] - ref) < 1e-6 * np.linalg.norm(ref)  # eps cond(D A) ~ 1e-8
+
+
+def test_a_law_the_svd_would_truncate_goes_to_the_svd(robot):
+    """A J1 well conditioned after row equilibration but not before (row norms 1e6 to 1e-5, as
+    [px^2] rows beside [px] rows can make them): the SVD truncates its smallest singular
+    value (rank 5 of 6), so the fast path must refuse although ``rc`` passes the guard, and the
+    law reports the SVD's rank."""
+    rng = np.random.default_rng(1310)
+    C = robot.evaluate(robot.home()).coupling_inertia
+    G = np.linalg.qr(rng.normal(size=(14, 6)))[0].T  # orthonormal rows
+    J1 = np.array([1e6, 1.0, 1.0, 1.0, 1.0, 1e-5])[:, None] * G
+    A = np.concatenate([J1, C])
+    assert _rcond(A) > 1e-3  # the guard alone would let it through
+    assert qr_pinv(A) is None
+    mp = ReactionlessLaw().map(J1, C)
+    J_r, mu, r1, r2 = law_reference(J1, C)
+    assert (mp.primary_rank, mp.secondary_rank) == (r1, r2) == (5, 3)
+    np.testing.assert_array_equal(mp.J_r, J_r)
+    assert mp.mu == mu
+
+
+def test_a_policy_whose_atol_truncates_never_takes_the_fast_path():
+    """``atol`` above the smallest singular value: the SVD truncates, the fast path refuses;
+    far below it, the fast path answers."""
+    A = np.random.default_rng(1311).normal(size=(9, 14))
+    s = np.linalg.svd(A, compute_uv=False)
+    assert svd_pinv(A, PinvPolicy(atol=0.5 * (s[-1] + s[-2])))[3] == 8
+    assert qr_pinv(A, PinvPolicy(atol=0.5 * (s[-1] + s[-2]))) is None
+    assert qr_pinv(A, PinvPolicy(atol=1e-3 * s[-1])) is not None
+
+
+def test_the_fast_path_is_as_accurate_as_the_svd_at_its_bound(robot):
+    """10-feature laws at real configurations, made as badly conditioned as the guard allows
+    (``rc`` 1e-8 to 3e-8): the default law takes the fast path, and against a 60-digit
+    reference its ``J_r`` and ``mu`` are within 1e-7 (measured: 4e-9; pinv.py's table) and no
+    worse than the SVD's, and it keeps the reactionless constraint to 1e-12 (measured 4e-14;
+    the SVD: 6e-9)."""
+    rng = np.random.default_rng(1312)
+    law, svd_law = ReactionlessLaw(), ReactionlessLaw(PinvPolicy(guard_rcond=2.0))
+    worst = np.zeros((2, 3))  # QR, SVD: J_r, |I~_bm J_r|, mu
+    fast = 0
+    for _ in range(6):
+        q = random_configuration(robot, rng)
+        st = system_seeing_targets(robot, q, rng, FeatureSpec(corner=0)).evaluate(q)
+        m = st.J1.shape[0]
+        B = _with_rcond(np.concatenate([st.J1, st.robot.coupling_inertia]), 1e-8, 3e-8)
+        J1, C = B[:m], B[m:]
+        ok, J_fast, _ = _fast_map(J1, np.ascontiguousarray(C), *PinvPolicy().qr_guards)
+        if not ok:  # the truncation bound refused
+            continue
+        fast += 1
+        J_ref, mu_ref = law_exact(J1, C)
+        for row, mp in enumerate((law.map(J1, C), svd_law.map(J1, C))):
+            assert mp.regular
+            errors = (
+                np.linalg.norm(mp.J_r - J_ref) / np.linalg.norm(J_ref),
+                np.linalg.norm(C @ mp.J_r) / (np.linalg.norm(C) * np.linalg.norm(mp.J_r)),
+                abs(mp.mu / mu_ref - 1.0),
+            )
+            worst[row] = np.maximum(worst[row], errors)
+        np.testing.assert_array_equal(law.map(J1, C).J_r, J_fast)  # the fast path answered
+    assert fast >= 3
+    assert worst[0, 0] < 1e-7 and worst[0, 2] < 1e-7 and worst[0, 1] < 1e-12
+    assert worst[0, 0] <= worst[1, 0] and worst[0, 2] <= worst[1, 2]
 
 
 def test_both_branches_give_the_same_law(robot):

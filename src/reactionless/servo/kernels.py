@@ -15,13 +15,18 @@ from reactionless.jit import kernel
 
 
 @kernel
-def _qr_pinv(A: np.ndarray, guard: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
+def _qr_pinv(
+    A: np.ndarray, guard: float, rtol: float, atol: float, split: int
+) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`qr_pinv` as ``(ok, A_pinv, r, d)``: Householder QR of ``T = (D A)^T`` (n, m)
     (LAPACK's ``dgeqr2`` reflectors: ``beta = -sign(alpha) |x|``), the exact 1-norm reciprocal
-    condition number ``1 / (|R|_1 |R^{-1}|_1)`` of ``R`` (LAPACK's ``dtrcon`` estimates the same
-    number from below: the guard is at least as strict) from the explicit ``R^{-1}``, and
-    ``A^+ = Q R^{-T} D``. ``ok`` false where the guard refuses, a row is zero or ``A`` is not
-    finite (the other outputs are then meaningless)."""
+    condition number ``rc = 1 / (|R|_1 |R^{-1}|_1)`` of ``R`` (LAPACK's ``dtrcon`` estimates the
+    same number from below: the guard is at least as strict) from the explicit ``R^{-1}``, and
+    ``A^+ = Q R^{-T} D``. ``ok`` false where ``rc < guard``, where the SVD's truncation
+    (``rtol``, ``atol``) might drop a singular value of the rows ``[0, split)`` or of the rows
+    ``[split, m)`` projected on the null space of the first ones (bounds from the 1-norms
+    of the block's ``R`` and ``R^{-1}`` and its row scales: pinv.py's docstring), where a row is zero or ``A``
+    is not finite (the other outputs are then meaningless)."""
     m, n = A.shape
     A_pinv = np.zeros((n, m))
     rdiag = np.zeros(m)
@@ -82,8 +87,29 @@ def _qr_pinv(A: np.ndarray, guard: float) -> tuple[bool, np.ndarray, np.ndarray,
         for i in range(c + 1):
             col += abs(Ri[i, c])
         nRi = max(nRi, col)
-    if not 1.0 / (nR * nRi) >= guard:
+    rc = 1.0 / (nR * nRi)
+    if not rc >= guard:
         return False, A_pinv, rdiag, d
+    for lo, hi in ((0, split), (split, m)):  # the SVD's truncation keeps every value
+        k = hi - lo
+        if k == 0:
+            continue
+        bR = 0.0  # 1-norms of the diagonal block of R and of R^{-1} (the block's inverse)
+        bRi = 0.0
+        for c in range(lo, hi):
+            a = 0.0
+            b = 0.0
+            for i in range(lo, c + 1):
+                a += abs(T[i, c])
+                b += abs(Ri[i, c])
+            bR = max(bR, a)
+            bRi = max(bRi, b)
+        dmax = d[lo:hi].max()
+        if not (
+            k * rtol * (dmax / d[lo:hi].min()) * bR * bRi < 1.0
+            and math.sqrt(k) * bRi * dmax * atol < 1.0
+        ):
+            return False, A_pinv, rdiag, d
     # Q (n, m) = H_0 ... H_{m-1} [I; 0], then A^+ = Q R^{-T} D
     Q = np.zeros((n, m))
     for j in range(m):
@@ -109,9 +135,12 @@ def _qr_pinv(A: np.ndarray, guard: float) -> tuple[bool, np.ndarray, np.ndarray,
 
 
 @kernel
-def _fast_map(J1: np.ndarray, Ibm: np.ndarray, guard: float) -> tuple[bool, np.ndarray, float]:
+def _fast_map(
+    J1: np.ndarray, Ibm: np.ndarray, guard: float, rtol: float, atol: float
+) -> tuple[bool, np.ndarray, float]:
     """The fast path of :meth:`ReactionlessLaw.map`: ``(ok, J_r (n, m) C order, mu)`` from one
-    QR factorisation of ``[J1; I~_bm]`` (``pinv._qr_pinv``; ``ok`` false where it refuses).
+    QR factorisation of ``[J1; I~_bm]`` (:func:`_qr_pinv` with the blocks ``J1`` and
+    ``J_s = I~_bm P`` of the law's two SVDs; ``ok`` false where it refuses).
     ``mu = |prod r[m:]| / prod d[m:]`` (module docstring)."""
     m, n = J1.shape
     A = np.empty((m + Ibm.shape[0], n))
@@ -120,7 +149,7 @@ def _fast_map(J1: np.ndarray, Ibm: np.ndarray, guard: float) -> tuple[bool, np.n
             A[i, c] = J1[i, c]
         for i in range(Ibm.shape[0]):
             A[m + i, c] = Ibm[i, c]
-    ok, A_pinv, r, d = _qr_pinv(A, guard)
+    ok, A_pinv, r, d = _qr_pinv(A, guard, rtol, atol, m)
     J_r = np.empty((n, m))
     if not ok:  # (r and d may be unset)
         return False, J_r, 0.0
@@ -160,12 +189,14 @@ def _system_law(
     Ibm: np.ndarray,
     base_map: np.ndarray,
     guard: float,
+    rtol: float,
+    atol: float,
 ) -> tuple[np.ndarray, bool, np.ndarray, float, np.ndarray]:
     """``(J1, ok, J_r, mu, B_r)`` of a system at one configuration in one call:
     :func:`_block_products`, :func:`_fast_map` and ``B_r = base_map @ J_r`` (6, m; ``ok``
     false: the fast path refused, ``J_r``, ``mu`` and ``B_r`` are meaningless)."""
     J1 = _block_products(L, starts, G)
-    ok, J_r, mu = _fast_map(J1, Ibm, guard)
+    ok, J_r, mu = _fast_map(J1, Ibm, guard, rtol, atol)
     m = J1.shape[0]
     B_r = np.zeros((base_map.shape[0], m))
     if ok:

@@ -120,7 +120,7 @@ class ReactionlessLaw:
             ok, J_r, mu = _fast_map(
                 np.ascontiguousarray(J1, dtype=float),
                 np.ascontiguousarray(Ibm, dtype=float),
-                self.pinv.guard_rcond,
+                *self.pinv.qr_guards,
             )
             if ok:
                 # both tasks exact: the first m columns of [J1; I~_bm]^+ (module docstring);
@@ -154,7 +154,7 @@ class ReactionlessLaw:
         m = L.shape[0]
         if self.pinv.damping == 0.0 and 0 < m + Ibm.shape[0] <= generalized_stack.shape[1]:
             J1, ok, J_r, mu, B_r = _system_law(
-                L, row_starts, generalized_stack, Ibm, base_map, self.pinv.guard_rcond
+                L, row_starts, generalized_stack, Ibm, base_map, *self.pinv.qr_guards
             )
             if ok:
                 return J1, ReactionlessMap(J_r, mu, m, Ibm.shape[0]), B_r
