@@ -106,6 +106,50 @@ def test_near_depends_on_the_configuration_alone_and_clear_reuses_it_only_below_
     assert not cm.clear(closer, 0.05)  # another configuration: not answered from q0's query
 
 
+def test_clear_at_a_new_configuration_answers_from_near_with_its_last_limits(plate, monkeypatch):
+    """After ``near(q, limit)``, ``clear(q', margin <= limit)`` at a new configuration runs
+    ``near(q', limit)`` (one coal pass), so that the climb's query there is the cached one:
+    ``clear`` gives the plain collision test's answer (a model that never ran ``near``) inside
+    and outside the margin, and with pairs between the margin and the limit; above the limit
+    it is the plain test alone."""
+    import pinocchio as pin
+
+    from reactionless.robot.collision import CollisionModel
+
+    corners = [m.target.corners for m in plate.mounts]
+    cm, plain, ref = (CollisionModel(plate.robot, corners) for _ in range(3))
+    q0 = plate.q_init.copy()  # 0.15 m from the plate, nothing else within 0.1 m
+    q1 = q0.copy()
+    q1[7:] += 0.01
+    idx, _, grad = cm.near(q0, 0.155)
+    closer = q0.copy()
+    closer[:3] -= 0.12 * grad[0, :3]  # 0.03 m: within 0.05
+    mid = q0.copy()
+    mid[:3] -= 0.07 * grad[0, :3]  # 0.08 m: between 0.05 and 0.1
+    passes = []
+    real = pin.computeCollisions
+    monkeypatch.setattr(pin, "computeCollisions", lambda *a: passes.append(1) or real(*a))
+    cm.near(q0, 0.1)
+    last = q0
+    for q, margin in ((q1, 0.05), (closer, 0.05), (mid, 0.05), (mid, 0.09), (q1, 0.2)):
+        passes.clear()
+        answer = cm.clear(q, margin)
+        n = len(passes)
+        near = cm.near(q, 0.1)  # the climb's query after the check
+        n_near = len(passes) - n
+        assert answer == plain.clear(q, margin)  # plain never ran near()
+        assert all(x.tobytes() == y.tobytes() for x, y in zip(near, ref.near(q, 0.1), strict=True))
+        if margin <= 0.1:
+            assert n_near == 0  # answered from clear's near(q, 0.1)
+            # near(q) unless asked at this q already, the collision test only with pairs near
+            assert n == (q is not last) + (near[0].size > 0)
+        else:
+            assert n == 1 and n_near == 1
+        last = q
+    assert plain.clear(q1, 0.05) and not plain.clear(closer, 0.05) and plain.clear(mid, 0.05)
+    assert not plain.clear(mid, 0.09)
+
+
 def _start(plate):
     system = plate.system()
     st = system.evaluate(plate.q_init)

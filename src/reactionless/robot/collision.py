@@ -169,10 +169,11 @@ class CollisionModel:
         self._margin: float | None = None
         self._gnear = pin.GeometryData(geoms)  # for near(): its own security margin
         self._near_margin: bytes | None = None  # the per-pair margins set (their bytes)
-        # the last near() call: (q bytes, limits' bytes, result, smallest limit); a result
-        # without pairs also answers clear(q, margin) for any margin <= every limit
+        # the last near() call: (q bytes, limits' bytes, result, smallest limit, limits); a
+        # result without pairs also answers clear(q, margin) for any margin <= every limit
         self._near_last: (
-            tuple[bytes, bytes, tuple[np.ndarray, np.ndarray, np.ndarray], float] | None
+            tuple[bytes, bytes, tuple[np.ndarray, np.ndarray, np.ndarray], float, np.ndarray]
+            | None
         )
         self._near_last = None
         # held once: each access to a GeometryObject (or its shape) from Python copies it
@@ -228,12 +229,22 @@ class CollisionModel:
     def clear(self, q: np.ndarray, margin: float) -> bool:
         """Whether every pair is at least ``margin`` [m] apart at ``q``: coal's collision test
         with ``margin`` as security margin, stopping at the first pair closer (cheaper than the
-        distances)."""
+        distances).
+
+        Once :meth:`near` has been asked with limits ``>= margin`` (the planner's clearance
+        climb asks it at every evaluated state, right after this check, with the same limits),
+        a new ``q`` is first answered by ``near(q, those limits)``: when it finds no pair, no
+        pair is within ``margin`` either, and the climb's query is then the cached one (one
+        coal pass per state instead of two; issue 13). Otherwise the collision test decides."""
         if not self.pairs:
             return True
         last = self._near_last
-        if last is not None and not last[2][0].size and margin <= last[3]:
-            if last[0] == np.asarray(q, dtype=float).tobytes():
+        if last is not None and margin <= last[3]:
+            if last[0] != np.asarray(q, dtype=float).tobytes():
+                self.near(q, last[4])
+                last = self._near_last
+                assert last is not None
+            if not last[2][0].size:
                 return True  # near(q, limit) found no pair closer than limit >= margin
         if self._margin != margin:
             for req in self._gdata.collisionRequests:
@@ -277,7 +288,7 @@ class CollisionModel:
         out = self._near(q, limits, lkey, empty)
         for a in out:
             a.setflags(write=False)
-        self._near_last = (key, lkey, out, float(limits.min()))
+        self._near_last = (key, lkey, out, float(limits.min()), np.array(limits))
         return out
 
     def _near(self, q: np.ndarray, limits: np.ndarray, lkey: bytes, empty):
