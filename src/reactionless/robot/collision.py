@@ -172,8 +172,7 @@ class CollisionModel:
         # the last near() call: (q bytes, limits' bytes, result, smallest limit, limits); a
         # result without pairs also answers clear(q, margin) for any margin <= every limit
         self._near_last: (
-            tuple[bytes, bytes, tuple[np.ndarray, np.ndarray, np.ndarray], float, np.ndarray]
-            | None
+            tuple[bytes, bytes, tuple[np.ndarray, np.ndarray, np.ndarray], float, np.ndarray] | None
         )
         self._near_last = None
         # held once: each access to a GeometryObject (or its shape) from Python copies it

@@ -24,9 +24,9 @@ def _qr_pinv(
     same number from below: the guard is at least as strict) from the explicit ``R^{-1}``, and
     ``A^+ = Q R^{-T} D``. ``ok`` false where ``rc < guard``, where the SVD's truncation
     (``rtol``, ``atol``) might drop a singular value of the rows ``[0, split)`` or of the rows
-    ``[split, m)`` projected on the null space of the first ones (bounds from the 1-norms
-    of the block's ``R`` and ``R^{-1}`` and its row scales: pinv.py's docstring), where a row is zero or ``A``
-    is not finite (the other outputs are then meaningless)."""
+    ``[split, m)`` projected on the null space of the first ones (bounds from the 1-norms of
+    the block's ``R`` and ``R^{-1}`` and its row scales: pinv.py's docstring), where a row is
+    zero or ``A`` is not finite (the other outputs are then meaningless)."""
     m, n = A.shape
     A_pinv = np.zeros((n, m))
     rdiag = np.zeros(m)

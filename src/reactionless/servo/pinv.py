@@ -32,10 +32,11 @@ row, and
    ``D_b J_s = R_22^T Q_2^T``; ``R_b^{-1}`` is the same block of ``R^{-1}``),
    ``cond_2 <= (max d / min d) k |R_b|_1 |R_b^{-1}|_1`` (``|X|_2 <= sqrt(k) |X|_1``) must stay
    below ``1 / rtol``, and ``sigma_min >= 1 / (sqrt(k) |R_b^{-1}|_1 max d)`` above ``atol``.
-   The row scales matter: a 10-feature ``J1`` mixes [px] and [px^2] rows (``max d / min d`` up to 60; 1.3e5 with the orientation row), so a matrix
-   well conditioned after equilibration can have ``cond(J1) > 1e10``, where the SVD truncates;
-   without this bound, ``rc >= 1e-6`` alone accepted 10 of 891 matrices (below) on which the
-   SVD truncates (``rc >= 1e-8``: 35 of 1,114), with it none (1,052 accepted at 1e-8).
+   The row scales matter: a 10-feature ``J1`` mixes [px] and [px^2] rows (``max d / min d`` up
+   to 60; 1.3e5 with the orientation row), so a matrix well conditioned after equilibration
+   can have ``cond(J1) > 1e10``, where the SVD truncates; without this bound, ``rc >= 1e-6``
+   alone accepted 10 of 891 matrices (below) on which the SVD truncates (``rc >= 1e-8``: 35
+   of 1,114), with it none (1,052 accepted at 1e-8).
 
 Otherwise the caller falls back to :func:`svd_pinv`. Measured (session 7, issue 13, ``python
 tools/pinv_accuracy.py``): ``[J1; I~_bm]`` of 10-feature laws against a 60-digit ``decimal``
