@@ -84,11 +84,16 @@ class Substep:
 class Step:
     """What :func:`integrate_step` returns: every substep when ``ok``, else the ``cause`` (one of
     :data:`~reactionless.planner.constraints.CAUSES`) and no rows. ``evaluations``: how many
-    times the law was evaluated (system evaluations, the rejected step's included)."""
+    times the law was evaluated (system evaluations, the rejected step's included).
+    ``rotation`` (3,) [rad, base frame]: the base rotation the plan's cubic Hermite executes
+    over the whole step, the sum over its substeps of
+    :func:`~reactionless.robot.hermite.interval_base_rotation` (``None`` unless asked for with
+    ``track_rotation``, or when ``max_rotation`` computed it anyway)."""
 
     rows: tuple[Substep, ...] = ()
     cause: str = ""
     evaluations: int = 0
+    rotation: np.ndarray | None = None
 
     @property
     def ok(self) -> bool:
@@ -200,6 +205,7 @@ def integrate_step(
     extra_at: Callable[[SystemState], np.ndarray | None] | None = None,
     integrator: str = "rk4",
     max_rotation: float = 0.0,
+    track_rotation: bool = False,
 ) -> Step:
     """Integrate ``dt`` [s] from ``q_p`` holding the raw feature rate ``sdot``.
 
@@ -213,12 +219,16 @@ def integrate_step(
     ``planner/steering.py``) and ``extra_at(state)`` the one added to each later part,
     evaluated at its start. ``max_rotation`` [rad] (> 0, ``"rk4"`` only): a substep whose cubic
     Hermite rotates the base by more than this is rejected with cause ``drift`` (planner option
-    ``max_edge_rotation``).
+    ``max_edge_rotation``). ``track_rotation`` (``"rk4"`` only): the step's ``rotation`` is the
+    sum of those substep rotations (planner option ``drift_step_share``); ``max_rotation > 0``
+    computes them anyway and returns it too.
     """
     h = dt / substeps
     q = q_p
     rows: list[Substep] = []
     evals = 0
+    rotate = (max_rotation > 0 or track_rotation) and integrator != "euler"
+    rotation = np.zeros(3) if rotate else None
     for k in range(substeps):
         if k > 0:
             st_k = rows[-1].state
@@ -265,10 +275,11 @@ def integrate_step(
                 v_end = v_end + add
         if not constraints.rates_ok(v_end[6:]):
             return Step(cause="joint_rate", evaluations=evals)
-        if max_rotation > 0 and integrator != "euler":
+        if rotation is not None:
             q_start = rows[-1].q if rows else q_p
             d = interval_base_rotation(system.robot, q_start[7:], q[7:], v[6:], v_end[6:], h)
-            if math.sqrt(d @ d) > max_rotation:
+            if max_rotation > 0 and math.sqrt(d @ d) > max_rotation:
                 return Step(cause="drift", evaluations=evals)
+            rotation += d
         rows.append(Substep(q, v, st, v_end))
-    return Step(tuple(rows), evaluations=evals)
+    return Step(tuple(rows), evaluations=evals, rotation=rotation)

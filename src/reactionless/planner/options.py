@@ -37,6 +37,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "climb_wall_ramp": 0.1,
         "connect_repeat_radius": 0.05,
         "drift_refine_order": 4.0,
+        "drift_step_share": 0.015,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
 }
@@ -225,6 +226,16 @@ class PlannerOptions:
             roll90-both's estimates, 8.3e-10 and 6.0e-10 rad at 2 substeps, need 3, not 4, and
             the replay costs 3/4 of the evaluations. 0 or a number >= 1 (``default``: 4, the
             order of RK4 samples joined by cubic Hermites).
+        drift_step_share: speed control from the executed-drift estimate
+            (:mod:`reactionless.planner.drift_speed`): where the step that made a node raised
+            the norm of the base rotation its path's cubic Hermite executes from the root by
+            more than this share of ``drift_tolerance``, the weak-direction filter's bound for
+            the next step from it is that step's joint rate times ``(target / growth)^(1/5)``,
+            so the path spends its drift budget slowly where it bends, instead of the whole
+            path being replayed with more substeps afterwards (hard/roll90-both: a 2-substep
+            estimate of 6.0e-10 rad from ~50 edges of ~1.9e-11 each, 5,096 of 8,492 law
+            evaluations in the refinement's replay). Needs ``max_joint_rate > 0``; 0 disables
+            it (``paper``).
         max_edge_rotation: an extension (each of its substeps) whose cubic Hermite, the plan's
             motion between its two samples, rotates the base by more than this [rad]
             (:func:`reactionless.robot.hermite.interval_base_rotation`, two momentum maps) is
@@ -279,6 +290,7 @@ class PlannerOptions:
     drift_tolerance: float = 5e-10
     drift_max_substeps: int = 8
     drift_refine_order: float = 0.0
+    drift_step_share: float = 0.0
     max_edge_rotation: float = 1e-7
 
     def __post_init__(self) -> None:
@@ -482,6 +494,13 @@ class PlannerOptions:
             and (self.drift_refine_order == 0 or self.drift_refine_order >= 1),
             "drift_refine_order",
             "expected 0 (doubling) or a finite number >= 1",
+        )
+        need(
+            _num(self.drift_step_share)
+            and math.isfinite(self.drift_step_share)
+            and self.drift_step_share >= 0,
+            "drift_step_share",
+            "expected a finite number >= 0 (a share of drift_tolerance; 0: off)",
         )
         need(
             _num(self.max_edge_rotation)

@@ -21,6 +21,7 @@ from reactionless.errors import ReactionlessError
 from reactionless.planner.chains import ChainMemory
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import ParentSelector
+from reactionless.planner.drift_speed import drift_bound
 from reactionless.planner.extension import Extension, Step, integrate_step
 from reactionless.planner.goals import SettleRetry
 from reactionless.planner.local_planner import local_plan
@@ -257,6 +258,7 @@ class ImageSpaceRRT:
             at,
             integrator=o.integrator,
             max_rotation=o.max_edge_rotation,
+            track_rotation=o.drift_step_share > 0,
         )
         self._law_evaluations += step.evaluations
         return step
@@ -340,7 +342,8 @@ class ImageSpaceRRT:
         z_int = tree.z[p] + zdot * o.dt
         z_store = z_meas if o.feature_update == "measured" else z_int
         drift = float(np.linalg.norm(z_int - z_meas))
-        node = tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift, self._climb(st))
+        climb, rot = self._climb(st), step.rotation  # rot: the step's base rotation
+        node = tree.add(p, z_store, zdot, q_new, st.law.J_r, st.B_r, st.mu, drift, climb, rot)
         if o.substeps > 1 or self._view_used:  # the view's rates are in the rows only
             self._substeps[node] = [(r.q, r.v, r.v_end, r.state.mu) for r in step.rows]
         if self._view_used:
@@ -358,7 +361,8 @@ class ImageSpaceRRT:
         bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
         slowed = p in self._slowed
         drop = drop_bound(tree, p, S, o.mu_min, o.mu_drop_limit, o.mu_drop_regrowth, slowed)
-        return min(bound, drop), drop < bound
+        drift = drift_bound(tree, p, S, o.drift_step_share * o.drift_tolerance)
+        return min(bound, drop, drift), drop < bound
 
     def _goal_is_weak(self, tree: Tree, p: int, z_d: np.ndarray, S: np.ndarray) -> bool:
         """Whether settling's next step from ``p`` to ``z_d`` (eq. 3, ``settle_gain``) needs joint

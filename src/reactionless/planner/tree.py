@@ -77,6 +77,9 @@ class Tree:
         self.mu = _Blocked(())  # singularity index at q
         self.drift = _Blocked(())  # |integrated - measured| features at the node [scaled px]
         self.climb = _Blocked((nq - 1,))  # self-motion velocity added to extensions from it
+        # the base rotation [rad] the plan's cubic Hermite executes from the root to the node
+        # (summed along its path; zero unless the planner tracks it: option drift_step_share)
+        self.rotation = _Blocked((3,))
 
     def _alloc(self, cap: int) -> None:
         m = self.m
@@ -110,12 +113,15 @@ class Tree:
         mu: float,
         drift: float = 0.0,
         climb: np.ndarray | None = None,
+        rotation: np.ndarray | None = None,
     ) -> int:
-        """Append a node and return its index."""
+        """Append a node and return its index. ``rotation`` (3,) [rad]: the base rotation the
+        step from ``parent`` executes (its :attr:`~reactionless.planner.extension.Step.rotation`),
+        added to the parent's to give the node's ``rotation`` (from the root)."""
         if self.size == self._cap:
             self._alloc(2 * self._cap)
         i = self.size
-        for arr in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift, self.climb):
+        for arr in self._payload():
             arr.ensure(i + 1)
         self.z[i] = z
         self.zdot[i] = zdot
@@ -125,6 +131,9 @@ class Tree:
         self.mu[i] = mu
         self.drift[i] = drift
         self.climb[i] = 0.0 if climb is None else climb
+        self.rotation[i] = 0.0 if parent < 0 else self.rotation[parent]
+        if rotation is not None:
+            self.rotation[i] = self.rotation[i] + rotation
         self.parent[i] = parent
         self.goal_ext[i] = 0
         d_p = z - self.z[parent] if parent >= 0 else np.zeros_like(z)
@@ -151,11 +160,15 @@ class Tree:
     def nbytes_per_node(self) -> float:
         """Memory held per node [bytes] (allocated storage divided by the nodes held)."""
         flat = sum(getattr(self, k).nbytes for k in ("z", "u", "uc", "parent", "goal_ext", "free"))
-        blocked = sum(
-            a.nbytes
-            for a in (self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift, self.climb)
-        )
+        blocked = sum(a.nbytes for a in self._payload())
         return (flat + blocked) / max(1, self.size)
+
+    def _payload(self) -> tuple[_Blocked, ...]:
+        """The blocked per-node arrays."""
+        return (
+            *(self.zdot, self.q, self.J_r, self.B_r, self.mu, self.drift, self.climb),
+            self.rotation,
+        )
 
     def export(self, release: bool = False) -> dict[str, np.ndarray]:
         """The tree as plain arrays (for plan files and plots). With ``release`` the tree gives
@@ -166,6 +179,7 @@ class Tree:
             self.B_r.blocks.clear()
             self.drift.blocks.clear()
             self.climb.blocks.clear()
+            self.rotation.blocks.clear()
         out = {"tree_parent": self.parent[:k], "tree_features": self.z[:k]}
         for key, arr in (
             ("tree_feature_velocities", self.zdot),

@@ -1,0 +1,64 @@
+"""Speed control from the executed-drift estimate (planner option ``drift_step_share``).
+
+The drift refinement (:mod:`reactionless.planner.refine`) is global: when the found path's
+executed-drift estimate ``max_k |sum_{i <= k} d_i|`` exceeds ``drift_tolerance``, the whole
+path is re-integrated with more substeps, since the plan's samples are uniform in time. On
+``hard/roll90-both`` that replay is ~60 % of the plan's law evaluations for an estimate only
+1.2x the tolerance (seeds 0-4: 5.8-6.2e-10 rad at 2 substeps against 5e-10): the greedy
+connect chain's first ~50 edges each rotate the base by ~1.9e-11 rad in the same sense (their
+joint rates grow ~50 % within every step as the weak directions turn, 0.083 -> 0.123 rad/s,
+and the cubic Hermite's error sweeps a consistent area), while the later edges partly undo it.
+
+Like an ODE solver's step-size controller, this module acts where the error is made, on the
+edge itself: the tree keeps each node's base rotation from the root (``Tree.rotation``, the
+sum of the substeps' :func:`~reactionless.robot.hermite.interval_base_rotation`, already
+computed for ``max_edge_rotation``; no law evaluation), and where the step that made the
+parent raised the estimate's norm ``|rotation|`` by more than ``target`` [rad]
+(``drift_step_share * drift_tolerance``), the weak-direction filter's bound for the next step
+(option ``max_joint_rate``) becomes that step's joint rate times
+``(target / growth)^(1 / DRIFT_SPEED_ORDER)``. Only growth of the norm counts: an edge that
+turns the base back (or sideways) is not slowed. The samples stay uniform in time (no change
+of the plan file); the refinement stays the error control behind it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from reactionless.planner.tree import Tree
+
+__all__ = ["DRIFT_SPEED_ORDER", "drift_bound", "rotation_growth"]
+
+#: How the base rotation of one step of fixed length grows with the joint rate: the cubic
+#: Hermite's error is ``O(h^4 |theta''''|)`` with ``theta'''' ~ |theta_dot|^4`` under a held
+#: feature rate (the map's change along the motion scales with the rate), and the base rotation
+#: is that error against the rate, so ``|d| ~ h^5 |theta_dot|^5``.
+DRIFT_SPEED_ORDER = 5.0
+
+
+def rotation_growth(tree: Tree, p: int) -> float:
+    """How much the step that made node ``p`` raised the norm of the base rotation from the
+    root, ``|rotation(p)| - |rotation(parent)|`` [rad] (negative where it turned the base back;
+    0 at the root)."""
+    g = int(tree.parent[p])
+    if g < 0:
+        return 0.0
+    a, b = tree.rotation[g], tree.rotation[p]
+    return math.sqrt(float(b @ b)) - math.sqrt(float(a @ a))
+
+
+def drift_bound(tree: Tree, p: int, S: np.ndarray, target: float) -> float:
+    """The bound [rad/s] the executed-drift estimate puts on the weak-direction filter for
+    steps from node ``p`` (``inf``: none; module docstring). ``target`` [rad]: the growth of
+    ``|rotation|`` one step may make (``drift_step_share * drift_tolerance``; 0: off). Where
+    the step that made ``p`` grew it by more, its joint rate (``|J_r(parent) s_dot_p|``) times
+    ``(target / growth)^(1 / DRIFT_SPEED_ORDER)``."""
+    if target <= 0:
+        return math.inf
+    growth = rotation_growth(tree, p)
+    if growth <= target:
+        return math.inf
+    rate = float(np.linalg.norm(tree.J_r[int(tree.parent[p])] @ (tree.zdot[p] / S)))
+    return rate * (target / growth) ** (1.0 / DRIFT_SPEED_ORDER)
