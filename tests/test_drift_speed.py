@@ -101,8 +101,9 @@ def roll90(tmp_path_factory):
         res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
         out[name] = (res, opts)
     on, opts = out["on"]
-    path = write_plan(tmp_path_factory.mktemp("speed") / "on.npz", on, sc.robot, sc.mounts, opts,
-                      sc.data)
+    path = write_plan(
+        tmp_path_factory.mktemp("speed") / "on.npz", on, sc.robot, sc.mounts, opts, sc.data
+    )
     return out, verify_plan(read_plan(path))
 
 
