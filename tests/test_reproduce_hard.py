@@ -32,6 +32,7 @@ CHANGES = {
     "connect_repeat_radius",
     "settle_retries",
     "drift_refine_order",
+    "drift_step_share",
     "gain",
 }
 

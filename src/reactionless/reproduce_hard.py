@@ -29,6 +29,7 @@ ABLATIONS = (
     ("no_wall_climb", "climb faded at the wall (`climb_wall_band = 0`)"),
     ("linear_wall_climb", "linear floor at the wall (`climb_wall_ramp = 0`)"),
     ("doubling_refine", "drift refinement doubling (`drift_refine_order = 0`)"),
+    ("no_drift_speed", "no drift speed control (`drift_step_share = 0`)"),
     ("no_connect_repeat", "repeated chains run (`connect_repeat_radius = 0`)"),
     ("no_settle_retry", "no settling retry (`settle_retries = 0`)"),
     ("paper_gain", "paper gain (`gain = 0.4`)"),
