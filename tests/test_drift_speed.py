@@ -25,12 +25,12 @@ from reactionless.verify import verify_plan
 def _tree(rotations) -> Tree:
     """A chain root -> 1 -> 2 -> ... whose steps rotate the base by ``rotations`` [rad]; every
     node holds the feature rate (1, 0) and the map J_r = [[2, 0], [0, 1]] (joint rate 2)."""
-    t = Tree(2, 3, 2)
+    t = Tree(2, 9, 2)
     J = np.array([[2.0, 0.0], [0.0, 1.0]])
-    t.add(-1, np.zeros(2), np.zeros(2), np.zeros(3), J, np.zeros((6, 2)), 1.0)
+    t.add(-1, np.zeros(2), np.zeros(2), np.zeros(9), J, np.zeros((6, 2)), 1.0)
     for k, r in enumerate(rotations):
         z = np.full(2, k + 1.0)
-        t.add(k, z, np.array([1.0, 0.0]), np.zeros(3), J, np.zeros((6, 2)), 1.0, rotation=r)
+        t.add(k, z, np.array([1.0, 0.0]), np.zeros(9), J, np.zeros((6, 2)), 1.0, rotation=r)
     return t
 
 
@@ -58,6 +58,51 @@ def test_a_step_that_grows_the_rotation_above_the_target_slows_the_next_one():
     assert drift_bound(t, 2, S, target) == math.inf  # turned back
     assert drift_bound(t, 0, S, target) == math.inf  # the root
     assert drift_bound(t, 3, S, target) == math.inf  # |(1e-11, 5e-12)| - 4e-11 < 0
+
+
+def test_a_step_whose_climb_moved_the_joints_faster_than_the_law_is_not_slowed():
+    """The filter's bound is no lever on the self-motion: where the parent step's climb (the
+    grandparent's ``climb``, joint part) is at least the law's joint rate (2 rad/s), none."""
+    S = np.ones(2)
+    t = _tree([np.array([4e-11, 0, 0])])
+    assert drift_bound(t, 1, S, 1e-11) < math.inf
+    t.climb[0] = np.r_[np.zeros(6), 1.5, 0.0]  # below the law's rate: still slowed
+    assert drift_bound(t, 1, S, 1e-11) < math.inf
+    t.climb[0] = np.r_[np.zeros(6), 2.0, 0.5]
+    assert drift_bound(t, 1, S, 1e-11) == math.inf
+
+
+def test_settling_steps_are_not_slowed_by_the_drift_estimate(monkeypatch):
+    """The planner asks for the filter's bound with ``settle`` set exactly on its settling steps
+    (and their weak-goal test), and a settling bound ignores the drift target."""
+    sc = load_scenario("symmetric")
+    opts = PlannerOptions.from_preset("default")
+    calls: list[tuple[bool, bool]] = []
+    inside = [False]
+    bounds, settle = ImageSpaceRRT._bounds, ImageSpaceRRT._settle
+
+    def spy_bounds(self, tree, p, S, settle=False):
+        calls.append((inside[0], settle))
+        return bounds(self, tree, p, S, settle)
+
+    def spy_settle(self, *a, **k):
+        inside[0] = True
+        try:
+            return settle(self, *a, **k)
+        finally:
+            inside[0] = False
+
+    monkeypatch.setattr(ImageSpaceRRT, "_bounds", spy_bounds)
+    monkeypatch.setattr(ImageSpaceRRT, "_settle", spy_settle)
+    planner = ImageSpaceRRT(sc.system(), opts)
+    res = planner.plan(sc.q_init, sc.desired_features, seed=0)
+    assert res.outcome.status == "success" and res.stats.settle_steps > 0
+    assert {c for c in calls} == {(False, False), (True, True)}
+    # the bound itself: a step that turned the base far above the target
+    t = _tree([np.array([1e-3, 0, 0])])
+    S = np.ones(2)
+    planner._slowed = set()
+    assert bounds(planner, t, 1, S)[0] < bounds(planner, t, 1, S, True)[0]
 
 
 def test_a_step_returns_the_base_rotation_of_its_substeps():

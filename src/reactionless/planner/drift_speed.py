@@ -17,8 +17,14 @@ parent raised the estimate's norm ``|rotation|`` by more than ``target`` [rad]
 (``drift_step_share * drift_tolerance``), the weak-direction filter's bound for the next step
 (option ``max_joint_rate``) becomes that step's joint rate times
 ``(target / growth)^(1 / DRIFT_SPEED_ORDER)``. Only growth of the norm counts: an edge that
-turns the base back (or sideways) is not slowed. The samples stay uniform in time (no change
-of the plan file); the refinement stays the error control behind it.
+turns the base back (or sideways) is not slowed. Nor is an edge whose self-motion (the climb,
+``mu_climb``, ``clearance_climb``: not bounded by the filter) moved the joints faster than the
+law's rate, where the bound is no lever, nor a settling step (the planner passes no target
+there): settling's rates decay to rest by design, and where its edges drift they climb off
+the ``mu`` wall (``hard/depth-opposite`` seed 2: 3.3e-10 rad in one settling edge; slowing the
+settling's law made it 11-14 steps longer and its estimate 2e-9 rad, 4x larger). The samples
+stay uniform in time (no change of the plan file); the refinement stays the error control
+behind it.
 """
 
 from __future__ import annotations
@@ -54,11 +60,15 @@ def drift_bound(tree: Tree, p: int, S: np.ndarray, target: float) -> float:
     steps from node ``p`` (``inf``: none; module docstring). ``target`` [rad]: the growth of
     ``|rotation|`` one step may make (``drift_step_share * drift_tolerance``; 0: off). Where
     the step that made ``p`` grew it by more, its joint rate (``|J_r(parent) s_dot_p|``) times
-    ``(target / growth)^(1 / DRIFT_SPEED_ORDER)``."""
+    ``(target / growth)^(1 / DRIFT_SPEED_ORDER)``, unless that step's climb (the parent's
+    ``climb``) moved the joints at least as fast."""
     if target <= 0:
         return math.inf
     growth = rotation_growth(tree, p)
     if growth <= target:
         return math.inf
-    rate = float(np.linalg.norm(tree.J_r[int(tree.parent[p])] @ (tree.zdot[p] / S)))
+    g = int(tree.parent[p])
+    rate = float(np.linalg.norm(tree.J_r[g] @ (tree.zdot[p] / S)))
+    if float(np.linalg.norm(tree.climb[g][6:])) >= rate:  # the self-motion moved it more
+        return math.inf
     return rate * (target / growth) ** (1.0 / DRIFT_SPEED_ORDER)

@@ -310,16 +310,17 @@ class ImageSpaceRRT:
         mode: str = "filter",
         gain: float = 0.0,
         view: SystemState | None = None,
+        settle: bool = False,
     ) -> Extension:
         """Extend the tree from node ``p`` towards ``z_r``: the local planner (eq. 3) with
         ``gain`` (0: the option ``gain``), one integrated step, and the new node when every
         constraint holds. ``view``: the state of node ``p`` when settling keeps the corners off
-        the border (option ``settle_view_band``): its self-motion joins the climb."""
+        the border (``settle_view_band``): its self-motion joins the climb. ``settle``: settling."""
         o = self.options
         zdot = local_plan(tree.z[p], tree.zdot[p], z_r, gain or o.gain, o.beta, o.a_bound)
         slowed = False
         if o.max_joint_rate > 0:
-            bound, slowed = self._bounds(tree, p, S)
+            bound, slowed = self._bounds(tree, p, S, settle)
             zdot = filter_weak(zdot, tree.J_r[p], S, bound, mode)
         climb = tree.climb[p] if self._climbs else None
         at = self._climb if self._climbs else None
@@ -351,17 +352,17 @@ class ImageSpaceRRT:
         self._last = (node, st)
         return node
 
-    def _bounds(self, tree: Tree, p: int, S: np.ndarray) -> tuple[float, bool]:
+    def _bounds(self, tree: Tree, p: int, S: np.ndarray, settle: bool = False):
         """The weak-direction filter's bound for extensions from node ``p`` [rad/s]: option
-        ``max_joint_rate`` lowered by the parent step's rate growth (``growth_exponent``), and
-        where ``mu`` falls fast (:func:`drop_bound`, options ``mu_drop_limit``,
-        ``mu_drop_regrowth``); and whether :func:`drop_bound` lowered it (``mu_drop_regrowth``
-        then caps the next step's bound: such nodes are kept in ``_slowed``)."""
+        ``max_joint_rate`` lowered by the parent step's rate growth (``growth_exponent``), where
+        ``mu`` falls fast (:func:`drop_bound`) and, but on a ``settle`` step, where the steps
+        turn the base (:func:`drift_bound`); and whether :func:`drop_bound` lowered it (then
+        ``mu_drop_regrowth`` caps the next step's bound: such nodes are kept in ``_slowed``)."""
         o = self.options
         bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
         slowed = p in self._slowed
         drop = drop_bound(tree, p, S, o.mu_min, o.mu_drop_limit, o.mu_drop_regrowth, slowed)
-        drift = drift_bound(tree, p, S, o.drift_step_share * o.drift_tolerance)
+        drift = drift_bound(tree, p, S, 0.0 if settle else o.drift_step_share * o.drift_tolerance)
         return min(bound, drop, drift), drop < bound
 
     def _goal_is_weak(self, tree: Tree, p: int, z_d: np.ndarray, S: np.ndarray) -> bool:
@@ -372,7 +373,7 @@ class ImageSpaceRRT:
             return False
         zdot = local_plan(tree.z[p], tree.zdot[p], z_d, o.settle_gain or o.gain, o.beta, o.a_bound)
         rate = float(np.linalg.norm(tree.J_r[p] @ (zdot / S)))
-        return rate > self._bounds(tree, p, S)[0]
+        return rate > self._bounds(tree, p, S, True)[0]
 
     def _connect(
         self,
@@ -448,7 +449,7 @@ class ImageSpaceRRT:
                 brake = brake and self._goal_is_weak(tree, node, z_d, S)
             # braking: eq. 3 towards the node's own features, the feature rate decays by 1 - beta
             target = tree.z[node] if brake else z_d
-            ext = self._extend(tree, node, target, S, gain=o.settle_gain, view=st)
+            ext = self._extend(tree, node, target, S, gain=o.settle_gain, view=st, settle=True)
             if not ext.ok:  # keep the last valid node; the summary reports the final rates
                 return node, f"settling stopped by the {ext.cause.replace('_', ' ')} constraint"
             node = ext.node
