@@ -102,11 +102,15 @@ def refined(symmetric, tmp_path_factory):
     ~3e-15 rad) planned with the refinement off, with a tolerance a quarter of that estimate,
     and with one no number of substeps can meet, doubling the substeps (``drift_refine_order =
     0``); and with the quarter tolerance and the substeps chosen from the estimate (``4``, the
-    preset's); each written (all but the unmet one verified)."""
+    preset's); each written (all but the unmet one verified). The speed control from the
+    estimate (``drift_step_share``, tests/test_drift_speed.py) is off: with these tolerances it
+    would slow the search until no replay is needed."""
     sc = symmetric
     d = tmp_path_factory.mktemp("refine")
     out = {}
-    base = PlannerOptions.from_preset("default", drift_tolerance=0.0, drift_refine_order=0.0)
+    base = PlannerOptions.from_preset(
+        "default", drift_tolerance=0.0, drift_refine_order=0.0, drift_step_share=0.0
+    )
     off = ImageSpaceRRT(sc.system(), base).plan(sc.q_init, sc.desired_features, seed=0)
     e0 = off.stats.estimated_drift_rad
     cases = (("off", 0.0, 8, 0), ("quarter", e0 / 4, 8, 0), ("unmet", 1e-30, 4, 0))
@@ -204,7 +208,11 @@ def test_a_replay_that_breaks_a_constraint_keeps_the_original_path(refined, symm
 
     monkeypatch.setattr(ImageSpaceRRT, "_step", step)
     opts = PlannerOptions.from_preset(
-        "default", drift_tolerance=1e-30, drift_max_substeps=8, drift_refine_order=0.0
+        "default",
+        drift_tolerance=1e-30,
+        drift_step_share=0.0,
+        drift_max_substeps=8,
+        drift_refine_order=0.0,
     )
     res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.outcome.status == "success"
@@ -237,7 +245,9 @@ def test_a_replay_settles_on_while_its_end_is_not_at_rest(refined, symmetric, mo
     sc = symmetric
     off, _, _, _ = refined["off"]
     _not_at_rest_in_replays(monkeypatch, 1)
-    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30, drift_max_substeps=4)
+    opts = PlannerOptions.from_preset(
+        "default", drift_tolerance=1e-30, drift_step_share=0.0, drift_max_substeps=4
+    )
     res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     tr = res.trajectory
     assert res.stats.refined_substeps == 4
@@ -254,6 +264,7 @@ def test_a_replay_that_cannot_settle_keeps_the_original_path(refined, symmetric,
     opts = PlannerOptions.from_preset(
         "default",
         drift_tolerance=1e-30,
+        drift_step_share=0.0,
         drift_max_substeps=4,
         settle_max_steps=off.stats.settle_steps + 2,
     )
@@ -271,7 +282,11 @@ def test_an_unsettled_path_is_refined_too(symmetric, monkeypatch):
     sc = symmetric
     monkeypatch.setattr(ImageSpaceRRT, "_at_rest", lambda self, *args: False)
     opts = PlannerOptions.from_preset(
-        "default", drift_tolerance=1e-30, drift_max_substeps=4, settle_max_steps=2
+        "default",
+        drift_tolerance=1e-30,
+        drift_step_share=0.0,
+        drift_max_substeps=4,
+        settle_max_steps=2,
     )
     res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=0)
     off = ImageSpaceRRT(sc.system(), replace(opts, drift_tolerance=0.0)).plan(
@@ -293,7 +308,9 @@ def test_a_stop_asked_for_during_a_replay_keeps_the_found_path(refined, symmetri
     on the first call past those the unrefined search makes) keeps the found path."""
     sc = symmetric
     off = refined["off"][0]
-    opts = PlannerOptions.from_preset("default", drift_tolerance=1e-30, drift_max_substeps=4)
+    opts = PlannerOptions.from_preset(
+        "default", drift_tolerance=1e-30, drift_step_share=0.0, drift_max_substeps=4
+    )
     calls = [0]
 
     def count():

@@ -14,7 +14,12 @@ from reactionless.errors import OptionsError
 from reactionless.planfile import read_plan, write_plan
 from reactionless.planner import ImageSpaceRRT, PlannerOptions
 from reactionless.planner.constraints import Constraints
-from reactionless.planner.drift_speed import DRIFT_SPEED_ORDER, drift_bound, rotation_growth
+from reactionless.planner.drift_speed import (
+    DRIFT_SPEED_FLOOR,
+    DRIFT_SPEED_ORDER,
+    drift_bound,
+    rotation_growth,
+)
 from reactionless.planner.extension import integrate_step
 from reactionless.planner.tree import Tree
 from reactionless.robot.hermite import interval_base_rotation
@@ -44,20 +49,35 @@ def test_the_tree_sums_each_steps_base_rotation_along_the_path():
     assert rotation_growth(t, 3) < 0  # the last step turned the base back
 
 
+def _opts(target: float, max_joint_rate: float = 1.0) -> PlannerOptions:
+    """Options whose drift target (``drift_step_share * drift_tolerance``) is ``target``."""
+    return PlannerOptions.from_preset(
+        "default",
+        drift_tolerance=1e-9,
+        drift_step_share=target / 1e-9,
+        max_joint_rate=max_joint_rate,
+    )
+
+
 def test_a_step_that_grows_the_rotation_above_the_target_slows_the_next_one():
     """``drift_bound``: the parent step's joint rate (2 rad/s here) times ``(target /
-    growth)^(1/5)`` where its growth exceeds the target; none below it, where the step turned
-    the base back, at the root, and when off (target 0)."""
+    growth)^(1/5)`` where its growth exceeds the target, at least half ``max_joint_rate``; none
+    below it, where the step turned the base back, at the root, on a settling step, and when
+    off (target 0)."""
     S = np.ones(2)
     t = _tree([np.array([4e-11, 0, 0]), np.array([-3e-11, 0, 0]), np.array([0, 5e-12, 0])])
-    target = 1e-11
-    expect = 2.0 * (target / 4e-11) ** (1.0 / DRIFT_SPEED_ORDER)
-    assert drift_bound(t, 1, S, target) == pytest.approx(expect)
-    assert drift_bound(t, 1, S, 0.0) == math.inf
-    assert drift_bound(t, 1, S, 5e-11) == math.inf  # below the target
-    assert drift_bound(t, 2, S, target) == math.inf  # turned back
-    assert drift_bound(t, 0, S, target) == math.inf  # the root
-    assert drift_bound(t, 3, S, target) == math.inf  # |(1e-11, 5e-12)| - 4e-11 < 0
+    o = _opts(1e-11)
+    expect = 2.0 * (1e-11 / 4e-11) ** (1.0 / DRIFT_SPEED_ORDER)
+    assert drift_bound(t, 1, S, o) == pytest.approx(expect)
+    assert drift_bound(t, 1, S, o, settle=True) == math.inf
+    assert drift_bound(t, 1, S, _opts(0.0)) == math.inf
+    assert drift_bound(t, 1, S, _opts(5e-11)) == math.inf  # below the target
+    assert drift_bound(t, 2, S, o) == math.inf  # turned back
+    assert drift_bound(t, 0, S, o) == math.inf  # the root
+    assert drift_bound(t, 3, S, o) == math.inf  # |(1e-11, 5e-12)| - 4e-11 < 0
+    # the floor: a target far below the growth slows to half max_joint_rate, no further
+    assert drift_bound(t, 1, S, _opts(1e-30, 3.0)) == pytest.approx(DRIFT_SPEED_FLOOR * 3.0)
+    assert DRIFT_SPEED_FLOOR * 3.0 > 2.0 * (1e-30 / 4e-11) ** (1.0 / DRIFT_SPEED_ORDER)
 
 
 def test_a_step_whose_climb_moved_the_joints_faster_than_the_law_is_not_slowed():
@@ -65,11 +85,12 @@ def test_a_step_whose_climb_moved_the_joints_faster_than_the_law_is_not_slowed()
     grandparent's ``climb``, joint part) is at least the law's joint rate (2 rad/s), none."""
     S = np.ones(2)
     t = _tree([np.array([4e-11, 0, 0])])
-    assert drift_bound(t, 1, S, 1e-11) < math.inf
+    o = _opts(1e-11)
+    assert drift_bound(t, 1, S, o) < math.inf
     t.climb[0] = np.r_[np.zeros(6), 1.5, 0.0]  # below the law's rate: still slowed
-    assert drift_bound(t, 1, S, 1e-11) < math.inf
+    assert drift_bound(t, 1, S, o) < math.inf
     t.climb[0] = np.r_[np.zeros(6), 2.0, 0.5]
-    assert drift_bound(t, 1, S, 1e-11) == math.inf
+    assert drift_bound(t, 1, S, o) == math.inf
 
 
 def test_settling_steps_are_not_slowed_by_the_drift_estimate(monkeypatch):

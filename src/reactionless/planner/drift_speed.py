@@ -16,7 +16,8 @@ computed for ``max_edge_rotation``; no law evaluation), and where the step that 
 parent raised the estimate's norm ``|rotation|`` by more than ``target`` [rad]
 (``drift_step_share * drift_tolerance``), the weak-direction filter's bound for the next step
 (option ``max_joint_rate``) becomes that step's joint rate times
-``(target / growth)^(1 / DRIFT_SPEED_ORDER)``. Only growth of the norm counts: an edge that
+``(target / growth)^(1 / DRIFT_SPEED_ORDER)``, at least ``DRIFT_SPEED_FLOOR`` times
+``max_joint_rate``. Only growth of the norm counts: an edge that
 turns the base back (or sideways) is not slowed. Nor is an edge whose self-motion (the climb,
 ``mu_climb``, ``clearance_climb``: not bounded by the filter) moved the joints faster than the
 law's rate, where the bound is no lever, nor a settling step (the planner passes no target
@@ -33,15 +34,21 @@ import math
 
 import numpy as np
 
+from reactionless.planner.options import PlannerOptions
 from reactionless.planner.tree import Tree
 
-__all__ = ["DRIFT_SPEED_ORDER", "drift_bound", "rotation_growth"]
+__all__ = ["DRIFT_SPEED_FLOOR", "DRIFT_SPEED_ORDER", "drift_bound", "rotation_growth"]
 
 #: How the base rotation of one step of fixed length grows with the joint rate: the cubic
 #: Hermite's error is ``O(h^4 |theta''''|)`` with ``theta'''' ~ |theta_dot|^4`` under a held
 #: feature rate (the map's change along the motion scales with the rate), and the base rotation
 #: is that error against the rate, so ``|d| ~ h^5 |theta_dot|^5``.
 DRIFT_SPEED_ORDER = 5.0
+
+#: The least bound the speed control sets, as a share of ``max_joint_rate``: like an ODE
+#: controller's smallest step, so that a tolerance no speed can meet (or one far below the
+#: path's edges) slows the search at most 2x, and the refinement does the rest.
+DRIFT_SPEED_FLOOR = 0.5
 
 
 def rotation_growth(tree: Tree, p: int) -> float:
@@ -55,13 +62,17 @@ def rotation_growth(tree: Tree, p: int) -> float:
     return math.sqrt(float(b @ b)) - math.sqrt(float(a @ a))
 
 
-def drift_bound(tree: Tree, p: int, S: np.ndarray, target: float) -> float:
+def drift_bound(
+    tree: Tree, p: int, S: np.ndarray, o: PlannerOptions, settle: bool = False
+) -> float:
     """The bound [rad/s] the executed-drift estimate puts on the weak-direction filter for
-    steps from node ``p`` (``inf``: none; module docstring). ``target`` [rad]: the growth of
-    ``|rotation|`` one step may make (``drift_step_share * drift_tolerance``; 0: off). Where
-    the step that made ``p`` grew it by more, its joint rate (``|J_r(parent) s_dot_p|``) times
-    ``(target / growth)^(1 / DRIFT_SPEED_ORDER)``, unless that step's climb (the parent's
-    ``climb``) moved the joints at least as fast."""
+    steps from node ``p`` under the options ``o`` (``inf``: none; module docstring). The target
+    [rad], the growth of ``|rotation|`` one step may make, is ``o.drift_step_share *
+    o.drift_tolerance`` (0: off; none for a ``settle`` step). Where the step that made ``p``
+    grew it by more, its joint rate (``|J_r(parent) s_dot_p|``) times ``(target /
+    growth)^(1 / DRIFT_SPEED_ORDER)``, unless that step's climb (the parent's ``climb``) moved
+    the joints at least as fast; never below ``DRIFT_SPEED_FLOOR * o.max_joint_rate``."""
+    target = 0.0 if settle else o.drift_step_share * o.drift_tolerance
     if target <= 0:
         return math.inf
     growth = rotation_growth(tree, p)
@@ -71,4 +82,5 @@ def drift_bound(tree: Tree, p: int, S: np.ndarray, target: float) -> float:
     rate = float(np.linalg.norm(tree.J_r[g] @ (tree.zdot[p] / S)))
     if float(np.linalg.norm(tree.climb[g][6:])) >= rate:  # the self-motion moved it more
         return math.inf
-    return rate * (target / growth) ** (1.0 / DRIFT_SPEED_ORDER)
+    slowed = rate * (target / growth) ** (1.0 / DRIFT_SPEED_ORDER)
+    return max(slowed, DRIFT_SPEED_FLOOR * o.max_joint_rate)

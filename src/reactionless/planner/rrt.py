@@ -362,7 +362,7 @@ class ImageSpaceRRT:
         bound = o.max_joint_rate / rate_growth(tree, p, S) ** o.growth_exponent
         slowed = p in self._slowed
         drop = drop_bound(tree, p, S, o.mu_min, o.mu_drop_limit, o.mu_drop_regrowth, slowed)
-        drift = drift_bound(tree, p, S, 0.0 if settle else o.drift_step_share * o.drift_tolerance)
+        drift = drift_bound(tree, p, S, o, settle)
         return min(bound, drop, drift), drop < bound
 
     def _goal_is_weak(self, tree: Tree, p: int, z_d: np.ndarray, S: np.ndarray) -> bool:
