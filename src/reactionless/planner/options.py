@@ -232,11 +232,11 @@ class PlannerOptions:
             more than this share of ``drift_tolerance``, the weak-direction filter's bound for
             the next step from it is that step's joint rate times ``(target / growth)^(1/5)``
             (at least half ``max_joint_rate``; not on settling steps, nor where the climb moved
-            the joints faster than the law), so the path spends its drift budget slowly where it bends, instead of the whole
-            path being replayed with more substeps afterwards (hard/roll90-both: a 2-substep
-            estimate of 6.0e-10 rad from ~50 edges of ~1.9e-11 each, 5,096 of 8,492 law
-            evaluations in the refinement's replay). Needs ``max_joint_rate > 0``; 0 disables
-            it (``paper``).
+            the joints faster than the law), so the path spends its drift budget slowly where
+            it bends, instead of the whole path being replayed with more substeps afterwards
+            (hard/roll90-both: a 2-substep estimate of 6.0e-10 rad from ~50 edges of ~1.9e-11
+            each, 5,096 of 8,492 law evaluations in the refinement's replay). Needs
+            ``max_joint_rate > 0``; 0 disables it (``paper``; ``default``: 0.015).
         max_edge_rotation: an extension (each of its substeps) whose cubic Hermite, the plan's
             motion between its two samples, rotates the base by more than this [rad]
             (:func:`reactionless.robot.hermite.interval_base_rotation`, two momentum maps) is
