@@ -206,11 +206,12 @@ def test_mu_drop_limit_slows_the_chain_where_mu_falls_so_the_climb_can_act():
     and 3,000 iterations end there. Slowing the next step by the share of the margin the last
     one lost lets the climb turn the arms along the self-motion: 178-182 iterations (seeds
     0-2; random-joints then settles only with ``mu_drop_regrowth`` and ``climb_wall_band``).
-    Without ``connect_repeat_radius``: skipping the repeated chains gets there too (seed 0),
-    so the test isolates the mu-drop rule."""
+    Without ``connect_repeat_radius`` and ``drift_step_share``: skipping the repeated chains
+    gets there too (seed 0), and so does the drift speed control's slowing of the chain, so
+    the test isolates the mu-drop rule."""
     sc = load_scenario("hard/border-right")
     system = sc.system()
-    opts = replace(sc.options, max_iterations=600, connect_repeat_radius=0.0)
+    opts = replace(sc.options, max_iterations=600, connect_repeat_radius=0.0, drift_step_share=0.0)
     assert opts.mu_drop_limit == 0.03  # the default preset's
     res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.outcome.status == "success", res.outcome.reason
