@@ -309,8 +309,9 @@ def _law_consistency(
     reactionless law: ``q[i]`` against the RK4 step of the law from ``q[i-1]`` with the stored
     feature rate, and the stored start and end joint rates against ``J_r s_dot`` at ``q[i-1]``
     and ``q[i]`` (eq. 7), the planner's self-motion climb (options ``mu_climb``,
-    ``climb_profile``, ``climb_wall_band``, ``climb_wall_ramp``, recomputed with the same
-    function) added to the law when the plan used it, so is the clearance climb (options
+    ``climb_profile``, ``climb_wall_band``, ``climb_wall_ramp``, ``climb_slope``, recomputed
+    with the same function) added to the law when the plan used it, so is the clearance climb
+    (options
     ``clearance_climb`` and ``clearance_home_share``; plans written before it have none), and
     on the settling rows (from ``settle_from``) the view-keeping self-motion (option
     ``settle_view_band``; plans
@@ -323,6 +324,7 @@ def _law_consistency(
     profile = str(opts.get("climb_profile", "sign"))  # plans written before the option: "sign"
     wall_band = float(opts.get("climb_wall_band", 0.0))  # plans written before it: none
     wall_ramp = float(opts.get("climb_wall_ramp", 0.0))  # plans written before it: linear
+    slope = str(opts.get("climb_slope", "difference"))  # plans written before it: difference
     z_d = scale * a["desired_features"]
     band = float(opts.get("settle_view_band", 0.0))
     margin = float(opts.get("image_margin", 0.0))
@@ -339,7 +341,7 @@ def _law_consistency(
 
     def extra_at(st):
         climb = faded_climb(
-            system, st, scale, z_d, mu_climb, mu_min, profile, None, wall_band, wall_ramp
+            system, st, scale, z_d, mu_climb, mu_min, profile, None, wall_band, wall_ramp, slope
         )
         clear = clearance_velocity(collision, st, scale, z_d, clear_band, min_clear, home_share)
         if clear is not None:

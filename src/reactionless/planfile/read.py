@@ -222,6 +222,8 @@ def _check_meta(p: str, meta: dict[str, Any]) -> None:
         raise bad("planner.collision_check", "true or false")
     if planner.get("climb_profile", "sign") not in ("smooth", "sign"):
         raise bad("planner.climb_profile", '"smooth" or "sign"')
+    if planner.get("climb_slope", "difference") not in ("analytic", "difference"):
+        raise bad("planner.climb_slope", '"analytic" or "difference"')
     clear = meta.get("min_clearance_m")
     if clear is not None and not is_num(clear):
         raise bad("min_clearance_m", "a number [m] or null")

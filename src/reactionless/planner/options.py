@@ -13,6 +13,7 @@ __all__ = ["PlannerOptions", "PRESETS", "DEFAULT_PRESET"]
 FeatureUpdate = Literal["measured", "integrated"]
 Integrator = Literal["rk4", "euler"]
 ClimbProfile = Literal["smooth", "sign"]
+ClimbSlope = Literal["analytic", "difference"]
 
 #: Named sets of option values (docs/planner.md, "Presets"); every other option keeps the
 #: dataclass default. ``paper`` is Algorithm 1 with the existing remedies (the dataclass defaults
@@ -25,6 +26,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "connect_steps": 500,
         "mu_climb": 0.3,
         "climb_profile": "smooth",
+        "climb_slope": "analytic",
         "clearance_climb": 0.08,
         "clearance_home_share": 0.5,
         "growth_exponent": 0.5,
@@ -191,6 +193,14 @@ class PlannerOptions:
             configuration that fades out at a ridge of ``mu``; ``"sign"`` the earlier ramp with
             the sign of the gradient, which chatters at a ridge and makes the executed cubic
             Hermite rotate the base (:func:`reactionless.planner.steering.climb_velocity`).
+        climb_slope: how that climb finds the self-motion and the slope of ``mu`` along it:
+            ``"difference"`` (``paper``; plans written before the option) an SVD and a
+            one-sided difference, one more ``system.evaluate`` (a law evaluation) at every
+            stage where the climb acts; ``"analytic"`` (``default``) from the law's QR factors,
+            Pinocchio's rates of the momentum maps and one vision-only difference
+            (:func:`reactionless.servo.mu_rate.self_motion_slope`; mu-wall seed 0: 3,030 ->
+            1,9xx law evaluations). The two slopes agree to ~1e-7 relative, so the plans differ
+            only by rounding-level changes of the climb.
         clearance_climb: band [m] of the self-motion that raises the clearance
             (:func:`reactionless.planner.steering.clearance_velocity`): while a checked pair of
             collision geometries is closer than ``min_clearance`` plus this, a motion in the
@@ -274,6 +284,7 @@ class PlannerOptions:
     climb_wall_ramp: float = 0.0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
+    climb_slope: ClimbSlope = "difference"
     clearance_climb: float = 0.0
     clearance_home_share: float = 0.0
     drift_tolerance: float = 5e-10
@@ -434,6 +445,11 @@ class PlannerOptions:
             self.climb_profile in ("smooth", "sign"),
             "climb_profile",
             'expected "smooth" or "sign"',
+        )
+        need(
+            self.climb_slope in ("analytic", "difference"),
+            "climb_slope",
+            'expected "analytic" or "difference"',
         )
         need(
             _num(self.clearance_climb)

@@ -272,6 +272,7 @@ class ImageSpaceRRT:
             st,
             *(self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval),
             *(o.climb_wall_band, o.climb_wall_ramp),
+            o.climb_slope,
         )
         band = (o.clearance_climb, o.min_clearance, o.clearance_home_share)
         clear = clearance_velocity(self.constraints.collision, st, self._S, self._z_d, *band)

@@ -46,6 +46,7 @@ import numpy as np
 from reactionless.errors import NumericalError
 from reactionless.robot.collision import CollisionModel
 from reactionless.servo import EyeInHandSystem, SystemState
+from reactionless.servo.mu_rate import self_motion_slope
 from reactionless.vision import point_interaction
 
 __all__ = [
@@ -57,6 +58,7 @@ __all__ = [
     "VIEW_GAIN",
     "CLIMB_BAND",
     "CLIMB_PROFILES",
+    "CLIMB_SLOPES",
     "CLIMB_FADE",
     "faded_climb",
     "null_basis",
@@ -124,6 +126,11 @@ CLIMB_EPS = 1e-4
 CLIMB_SLOPE = 0.5
 #: Shapes of the climb (planner option ``climb_profile``).
 CLIMB_PROFILES = ("smooth", "sign")
+#: How the climb's slope of ``mu`` along the self-motion is taken (planner option
+#: ``climb_slope``): ``"analytic"`` :func:`reactionless.servo.mu_rate.self_motion_slope` (no
+#: second evaluation), ``"difference"`` a one-sided difference over :data:`CLIMB_EPS` (one
+#: ``system.evaluate``; plans written before the option).
+CLIMB_SLOPES = ("analytic", "difference")
 
 
 def smoothstep(x: float) -> float:
@@ -154,6 +161,7 @@ def climb_velocity(
     wall_rate: float = 0.0,
     wall_band: float = 0.0,
     wall_ramp: float = 0.0,
+    slope: str = "difference",
 ) -> np.ndarray:
     """Velocity ``[v_b; theta_dot]`` (nv,) of the self-motion that raises the singularity index
     ``mu`` (eq. 9), to add to the reactionless velocity of an extension (option ``mu_climb``).
@@ -189,6 +197,14 @@ def climb_velocity(
     ``wall_rate`` deep in the band, falling to 0 over about ``w mu_min`` at its edge (the linear
     floor's slope there when ``w = wall_band``), so a wide band climbs fast at the wall and
     still comes to rest at its edge within a few steps.
+
+    ``slope`` (option ``climb_slope``, :data:`CLIMB_SLOPES`): ``"difference"`` takes the
+    self-motion from :func:`self_motion` and ``g`` from one more ``evaluate`` (counted as a law
+    evaluation); ``"analytic"`` both from :func:`reactionless.servo.mu_rate.self_motion_slope`
+    (the QR factors of the law, Pinocchio's rates of the momentum maps and one vision-only
+    difference: no evaluation; ``g`` agrees with the difference to ~1e-7 relative, the
+    direction may have the other sign, which the climb does not see: ``g`` and the velocity flip
+    together).
     """
     nv = system.robot.nv
     mu = state.mu
@@ -199,16 +215,22 @@ def climb_velocity(
         return np.zeros(nv)
     if profile == "smooth" and state.J1.shape[0] + 4 != state.J1.shape[1]:
         return np.zeros(nv)  # the self-motion is not one direction: no smooth choice of it
-    n = self_motion(state)
-    if n is None:
-        return np.zeros(nv)
-    v = state.robot.velocity(n)
-    try:
-        ev = system.evaluate if evaluate is None else evaluate
-        mu_eps = ev(system.robot.integrate(state.robot.q, v, CLIMB_EPS)).mu
-    except NumericalError:
-        return np.zeros(nv)
-    grad = (mu_eps - mu) / CLIMB_EPS
+    if slope == "analytic":
+        sm = self_motion_slope(system, state)
+        if sm is None:
+            return np.zeros(nv)
+        v, grad = sm.v, mu * sm.log_slope
+    else:
+        n = self_motion(state)
+        if n is None:
+            return np.zeros(nv)
+        v = state.robot.velocity(n)
+        try:
+            ev = system.evaluate if evaluate is None else evaluate
+            mu_eps = ev(system.robot.integrate(state.robot.q, v, CLIMB_EPS)).mu
+        except NumericalError:
+            return np.zeros(nv)
+        grad = (mu_eps - mu) / CLIMB_EPS
     if not np.isfinite(grad) or grad == 0.0:
         return np.zeros(nv)
     x = (band - mu) / (band - mu_min)
@@ -318,6 +340,7 @@ def faded_climb(
     evaluate: Callable[[np.ndarray], SystemState] | None = None,
     wall_band: float = 0.0,
     wall_ramp: float = 0.0,
+    slope: str = "difference",
 ) -> np.ndarray | None:
     """The self-motion velocity (nv,) added to extensions from ``st`` (option ``mu_climb``),
     faded out within :data:`CLIMB_FADE` of the goal ``z_d`` [scaled px] (so the plan still ends
@@ -326,7 +349,8 @@ def faded_climb(
     with :func:`smoothstep`, the ``"sign"`` one quadratically. ``wall_band`` (option
     ``climb_wall_band``): within ``wall_band mu_min`` of ``mu_min`` the climb is not faded
     (:func:`climb_velocity`'s floor at the rate ``mu_climb``; ``wall_ramp``: option
-    ``climb_wall_ramp``, its shape). ``evaluate``: passed to :func:`climb_velocity`."""
+    ``climb_wall_ramp``, its shape). ``evaluate`` and ``slope`` (option ``climb_slope``):
+    passed to :func:`climb_velocity`."""
     if mu_climb <= 0:
         return None
     e = float(np.linalg.norm(S * st.features - z_d))
@@ -335,7 +359,7 @@ def faded_climb(
     else:
         rate = mu_climb * min(1.0, (e / CLIMB_FADE) ** 2)
     return climb_velocity(
-        system, st, rate, mu_min, profile, evaluate, mu_climb, wall_band, wall_ramp
+        system, st, rate, mu_min, profile, evaluate, mu_climb, wall_band, wall_ramp, slope
     )
 
 

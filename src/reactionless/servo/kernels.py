@@ -207,3 +207,80 @@ def _system_law(
                     t += base_map[i, k] * J_r[k, c]
                 B_r[i, c] = t
     return J1, ok, J_r, mu, B_r
+
+
+@kernel
+def _self_motion(
+    J1: np.ndarray, Ibm: np.ndarray
+) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
+    """``(ok, t, A^+, J1^+)`` for :mod:`reactionless.servo.mu_rate`: the pseudo-inverses of ``A =
+    [J1; I~_bm]`` and ``J1`` from :func:`_qr_pinv` without the guard, and the unit self-motion
+    ``t`` (n,): the largest column of ``P = I - A^+ A``, normalised and projected once more onto
+    the null space. ``ok`` false where a factorisation fails or the null space is empty."""
+    m, n = J1.shape
+    k = m + Ibm.shape[0]
+    A = np.empty((k, n))
+    J = np.empty((m, n))
+    for c in range(n):
+        for i in range(m):
+            A[i, c] = J1[i, c]
+            J[i, c] = J1[i, c]
+        for i in range(Ibm.shape[0]):
+            A[m + i, c] = Ibm[i, c]
+    ok, Ap, _, _ = _qr_pinv(A, 0.0)
+    ok1, J1p, _, _ = _qr_pinv(J, 0.0)
+    t = np.zeros(n)
+    if not (ok and ok1) or k >= n:
+        return False, t, Ap, J1p
+    best, j = -1.0, 0
+    for i in range(n):
+        p = 1.0
+        for r in range(k):
+            p -= Ap[i, r] * A[r, i]
+        if p > best:
+            best, j = p, i
+    if not best > 0.0:
+        return False, t, Ap, J1p
+    for i in range(n):
+        p = 1.0 if i == j else 0.0
+        for r in range(k):
+            p -= Ap[i, r] * A[r, j]
+        t[i] = p
+    At = np.zeros(k)  # one refinement: t -= A^+ (A t)
+    for r in range(k):
+        for c in range(n):
+            At[r] += A[r, c] * t[c]
+    norm = 0.0
+    for i in range(n):
+        for r in range(k):
+            t[i] -= Ap[i, r] * At[r]
+        norm += t[i] * t[i]
+    norm = math.sqrt(norm)
+    for i in range(n):
+        t[i] /= norm
+    return math.isfinite(norm) and norm > 0.0, t, Ap, J1p
+
+
+@kernel
+def _log_mu_slope(
+    Ap: np.ndarray,
+    J1p: np.ndarray,
+    L0: np.ndarray,
+    L_d: np.ndarray,
+    starts: np.ndarray,
+    G: np.ndarray,
+    G_d: np.ndarray,
+    Ibm_d: np.ndarray,
+) -> float:
+    """``tr(A^+ A_dot) - tr(J1^+ J1_dot)`` with ``J1_dot = L_dot J_g + L J_g_dot`` (block by
+    block, :func:`_block_products`) and ``A_dot = [J1_dot; I~_bm_dot]``: the rate of ``log mu``
+    (:mod:`reactionless.servo.mu_rate`)."""
+    J1_d = _block_products(L_d, starts, G) + _block_products(L0, starts, G_d)
+    m, n = J1_d.shape
+    s = 0.0
+    for i in range(n):
+        for r in range(m):
+            s += (Ap[i, r] - J1p[i, r]) * J1_d[r, i]
+        for r in range(Ibm_d.shape[0]):
+            s += Ap[i, m + r] * Ibm_d[r, i]
+    return s

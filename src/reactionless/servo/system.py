@@ -209,6 +209,17 @@ class EyeInHandSystem:
         )
         return SystemState(rs, obs, features, J1, law, B_r)
 
+    def interaction_rows(self, placements: np.ndarray) -> np.ndarray:
+        """The stacked interaction rows ``L`` (m, 6) of every camera (pixel units, camera-frame
+        twists) at the world-from-camera poses ``placements`` (k, 4, 4), as ``evaluate``
+        computes them (vision only: no robot, no law)."""
+        return self._views.interaction_rows(placements)
+
+    @property
+    def row_starts(self) -> np.ndarray:
+        """Offsets (k + 1,) of each camera's rows in the stacked feature vector and ``L``."""
+        return self._row_starts
+
     def features(self, q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
         """Feature vector seen at ``q`` (kinematics and projection only)."""
         poses = self.robot.camera_poses(q)

@@ -212,6 +212,22 @@ class Views:
             )
         return tuple(obs), values, L
 
+    def interaction_rows(self, H: np.ndarray) -> np.ndarray:
+        """Only the stacked interaction rows ``L`` (m, 6) of :meth:`observe_placements` at the
+        poses ``H`` (C, 4, 4) (no :class:`Observation` is built)."""
+        return _observe(
+            np.ascontiguousarray(H, dtype=float),
+            self._corners,
+            self._ks,
+            self._planes,
+            self._intr,
+            self._hi,
+            self._orient,
+            self._corner,
+            self._no_refs,
+            self.m,
+        )[1]
+
 
 def observe(
     camera: PinholeCamera,
