@@ -268,6 +268,14 @@ CASES: list[Case] = [
         needs_plan=True,
     ),
     Case(
+        "plan-climb-slope-value",
+        P,
+        '`meta.planner.climb_slope` = "exact" (verify recomputes the climb with it)',
+        E + 'plan.npz: meta.planner.climb_slope: expected "analytic" or "difference"',
+        meta_variant(lambda m: m["planner"].__setitem__("climb_slope", "exact")),
+        needs_plan=True,
+    ),
+    Case(
         "plan-collision-check-type",
         P,
         '`meta.planner.collision_check` = "yes"',
