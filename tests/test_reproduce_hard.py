@@ -22,6 +22,7 @@ CHANGES = {
     "connect_steps",
     "mu_climb",
     "climb_profile",
+    "climb_slope",
     "growth_exponent",
     "settle_gain",
     "settle_brake",

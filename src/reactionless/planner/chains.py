@@ -20,7 +20,33 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ChainMemory"]
+__all__ = ["ChainMemory", "ChainProgress", "STALL_WINDOW"]
+
+#: The window [steps] of the stall rule (option ``connect_stall``, :class:`ChainProgress`).
+STALL_WINDOW = 10
+
+
+class ChainProgress:
+    """The stall rule of a connect chain (option ``connect_stall``, share ``f``): the chain has
+    stalled once its distance to the goal ``d`` [scaled px] fell by less than ``f d`` over its
+    last :data:`STALL_WINDOW` steps. A chain pinned against the ``mu`` wall creeps towards a
+    distance it never passes (``hard/depth-opposite`` seeds 1 and 2: 145 -> 16.5 px in 60
+    steps, then 15.565 px after 500, ``mu`` falling to ``mu_min`` asymptotically, 3,500 law
+    evaluations); an unslowed chain loses 5-10 % per step and a chain slowed by the filter
+    more than 2 % per 10 steps as long as it moves. ``f <= 0``: never stalls (``paper``)."""
+
+    def __init__(self, share: float, d0: float):
+        self.share = float(share)
+        self._d = [float(d0)]
+
+    def stalled(self, d: float) -> bool:
+        """Record the chain's next distance ``d`` and say whether the chain has stalled."""
+        if self.share <= 0.0:
+            return False
+        self._d.append(float(d))
+        if len(self._d) <= STALL_WINDOW:
+            return False
+        return self._d[-1 - STALL_WINDOW] - d < self.share * d
 
 
 class ChainMemory:

@@ -38,6 +38,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "climb_wall_band": 0.3,
         "climb_wall_ramp": 0.1,
         "connect_repeat_radius": 0.05,
+        "connect_stall": 0.01,
         "drift_refine_order": 4.0,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
     },
@@ -184,6 +185,12 @@ class PlannerOptions:
             deterministic flow, so it would repeat the one that failed, and the iterations go
             to random extensions instead (:mod:`reactionless.planner.chains`; depth-opposite
             spent 2,990 of 3,000 iterations on ten such repeats). 0 disables it (both presets).
+        connect_stall: a connect chain stops once its distance to the goal fell by less than
+            this share of the distance over its last 10 steps (it has stalled; a stalled
+            filtered chain hands over to the speed-bounded one from the same start, as a
+            chain that stopped short does; :class:`reactionless.planner.chains.ChainProgress`:
+            ``hard/depth-opposite`` seeds 1 and 2 crept 16.5 -> 15.565 px over 440 steps
+            against the ``mu`` wall). In [0, 1); 0 disables it (``paper``; ``default``: 0.01).
         mu_climb: rate [rad/s] of the self-motion that raises ``mu`` (the one joint direction
             that changes neither the image nor the base attitude;
             :func:`reactionless.planner.steering.climb_velocity`), added to every extension
@@ -278,6 +285,7 @@ class PlannerOptions:
     growth_exponent: float = 0.0
     connect_steps: int = 0
     connect_repeat_radius: float = 0.0
+    connect_stall: float = 0.0
     mu_drop_limit: float = 0.0
     mu_drop_regrowth: float = 0.0
     climb_wall_band: float = 0.0
@@ -479,6 +487,11 @@ class PlannerOptions:
             and self.connect_repeat_radius >= 0,
             "connect_repeat_radius",
             "expected a finite number >= 0 [rad] (0: off)",
+        )
+        need(
+            _num(self.connect_stall) and 0 <= self.connect_stall < 1,
+            "connect_stall",
+            "expected a number in [0, 1) (0: off)",
         )
         need(
             _num(self.drift_tolerance)

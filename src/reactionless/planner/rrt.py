@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from reactionless.errors import ReactionlessError
-from reactionless.planner.chains import ChainMemory
+from reactionless.planner.chains import ChainMemory, ChainProgress
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import ParentSelector
 from reactionless.planner.extension import Extension, Step, integrate_step
@@ -389,6 +389,7 @@ class ImageSpaceRRT:
         used = 0
         first = True
         start, n0 = node, tree.size  # the chain: start, then the nodes from n0 on
+        progress = ChainProgress(self.options.connect_stall, d)
         while used < steps and d >= self.options.radius:
             # the start node may host one chain per mode; chain nodes one goal extension each
             if not first and limit > 0 and tree.goal_ext[node] >= limit:
@@ -408,6 +409,8 @@ class ImageSpaceRRT:
             if d_new >= d:  # kept in the tree, but the chain stops
                 break
             node, d = ext.node, d_new
+            if progress.stalled(d):  # option connect_stall: the last steps gained too little
+                break
         if d >= self.options.radius and self._chains.active:  # connect_repeat_radius
             self._chains.record(tree.q[[start, *range(n0, tree.size)]], mode)
         return node, d, used
