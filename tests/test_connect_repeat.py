@@ -11,7 +11,7 @@ import pytest
 
 from reactionless.errors import OptionsError
 from reactionless.planner import ImageSpaceRRT, PlannerOptions
-from reactionless.planner.chains import ChainMemory
+from reactionless.planner.chains import STALL_WINDOW, ChainMemory, ChainProgress
 from reactionless.scenario import load_scenario
 
 
@@ -44,10 +44,13 @@ def test_option_is_validated_on_in_default_and_off_in_paper():
             PlannerOptions(connect_repeat_radius=bad)  # type: ignore[arg-type]
 
 
+_CONNECT = ImageSpaceRRT._connect
+
+
 def _chain_steps(monkeypatch, opts, sc, seed):
     """Plan and return the steps of every connect chain: (mode, used) per call."""
     calls = []
-    original = ImageSpaceRRT._connect
+    original = _CONNECT  # not the spy of an earlier call in the same test
 
     def spy(self, tree, node, d, z_d, S, rej, steps, mode="filter"):
         out = original(self, tree, node, d, z_d, S, rej, steps, mode)
@@ -64,9 +67,12 @@ def test_chains_that_would_repeat_a_failed_one_are_not_run(monkeypatch):
     ~290 steps to arm 1's roll-joint limit ~19 px from the goal; without the rule the next new
     node (near the root) runs the same chain again, with it that chain is not started and the
     iterations go to random extensions (500 iterations: 2 random extensions without the rule,
-    30 with it)."""
+    30 with it). Without ``connect_stall`` (which stops the filtered chain that creeps
+    against the mu wall and so changes the iterations left to random extensions)."""
     sc = load_scenario("hard/depth-opposite")
-    opts = replace(sc.options, max_iterations=500, settle=False, connect_repeat_radius=0.0)
+    opts = replace(
+        sc.options, max_iterations=500, settle=False, connect_repeat_radius=0.0, connect_stall=0.0
+    )
     off, calls_off = _chain_steps(monkeypatch, opts, sc, 1)
     on, calls_on = _chain_steps(monkeypatch, replace(opts, connect_repeat_radius=0.05), sc, 1)
     assert off.outcome.status == on.outcome.status == "failure"
@@ -82,3 +88,41 @@ def test_chains_that_would_repeat_a_failed_one_are_not_run(monkeypatch):
     random_off = off.stats.iterations - sum(n for _, n in calls_off)
     assert random_on > 3 * random_off
     assert on.stats.best_distance < off.stats.best_distance
+
+
+# -- option connect_stall (planner/chains.py, ChainProgress) ---------------------------------------
+def test_a_chain_stalls_when_its_last_window_gained_less_than_the_share():
+    p = ChainProgress(0.01, 100.0)
+    steps = [100.0 - 0.5 * k for k in range(1, 30)]  # 5 px per 10 steps at ~90 px: 5.5 %
+    assert not any(p.stalled(x) for x in steps)
+    p = ChainProgress(0.01, 20.0)
+    crawl = [20.0 - 0.015 * k for k in range(1, 30)]  # 0.15 px per 10 steps at ~19.8 px: 0.76 %
+    flags = [p.stalled(x) for x in crawl]
+    assert flags.index(True) == STALL_WINDOW - 1  # as soon as the window is full
+    off = ChainProgress(0.0, 20.0)
+    assert not any(off.stalled(x) for x in crawl)
+
+
+def test_connect_stall_is_validated_on_in_default_and_off_in_paper():
+    assert PlannerOptions.from_preset("default").connect_stall == 0.01
+    assert PlannerOptions.from_preset("paper").connect_stall == 0.0
+    for bad in (-0.1, 1.0, float("nan"), "0.1", True):
+        with pytest.raises(OptionsError, match="connect_stall"):
+            PlannerOptions(connect_stall=bad)  # type: ignore[arg-type]
+
+
+def test_a_chain_creeping_against_the_mu_wall_is_stopped(monkeypatch):
+    """depth-opposite seed 1 (default preset): a filtered chain from node 351 gets 145 -> 16.5
+    px in 60 steps and then creeps to 15.565 px in the 440 steps left of its 500 while ``mu``
+    falls to ``mu_min``; stopped once it stalls (86 steps), the iterations go to random
+    extensions and a chain from a new node reaches the goal radius at iteration 559 (973
+    iterations without the rule)."""
+    sc = load_scenario("hard/depth-opposite")
+    opts = replace(sc.options, max_iterations=700, settle=False)
+    assert opts.connect_stall == 0.01
+    on, calls_on = _chain_steps(monkeypatch, opts, sc, 1)
+    off, calls_off = _chain_steps(monkeypatch, replace(opts, connect_stall=0.0), sc, 1)
+    assert any(m == "filter" and n > 300 for m, n in calls_off)  # to the budget
+    assert max(n for m, n in calls_on if m == "filter") < 150
+    assert on.outcome.status == "success" and on.stats.iterations < 600
+    assert off.outcome.status == "failure"

@@ -31,6 +31,7 @@ CHANGES = {
     "climb_wall_band",
     "climb_wall_ramp",
     "connect_repeat_radius",
+    "connect_stall",
     "settle_retries",
     "drift_refine_order",
     "gain",
