@@ -59,15 +59,45 @@ def _rates(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The formulas of the module docstring (``M``: mass matrix, ``C`` the Coriolis matrix
     (nv, nv), ``M_dot = C + C^T``; ``J``, ``Jd``: stacked LOCAL camera Jacobians and their rates
-    (6k, nv))."""
-    X = np.ascontiguousarray(-base_map)
-    Hb_inv = np.linalg.inv(np.ascontiguousarray(M[:6, :6]))
-    Hb_d = np.ascontiguousarray(C[:6, :6] + C[:6, :6].T)
-    Hbm_d = np.ascontiguousarray(C[:6, 6:] + C[6:, :6].T)
-    Xd = Hb_inv @ (Hbm_d - Hb_d @ X)
-    W = np.ascontiguousarray((Hb_inv @ Hb_d @ Hb_inv)[3:, 3:])
+    (6k, nv)), from one solve with ``H_b``: ``[X_dot | K] = H_b^{-1} [H_bm_dot - H_b_dot X |
+    E_w]``, ``K = H_b^{-1} E_w`` the angular columns of ``H_b^{-1}``, so that ``(H_b^{-1}
+    H_b_dot H_b^{-1})_ww = K^T H_b_dot K``."""
+    n = base_map.shape[1]
+    Hb_d = np.empty((6, 6))
+    for i in range(6):
+        for j in range(6):
+            Hb_d[i, j] = C[i, j] + C[j, i]
+    rhs = np.zeros((6, n + 3))
+    for i in range(6):
+        for c in range(n):
+            t = C[i, 6 + c] + C[6 + c, i]  # H_bm_dot
+            for k in range(6):
+                t += Hb_d[i, k] * base_map[k, c]  # - H_b_dot X, X = -base_map
+            rhs[i, c] = t
+    for i in range(3):
+        rhs[3 + i, n + i] = 1.0
+    Y = np.linalg.solve(np.ascontiguousarray(M[:6, :6]), rhs)
+    W = np.zeros((3, 3))  # K^T H_b_dot K
+    for a in range(3):
+        for b in range(3):
+            t = 0.0
+            for i in range(6):
+                for j in range(6):
+                    t += Y[i, n + a] * Hb_d[i, j] * Y[j, n + b]
+            W[a, b] = t
     Sd = S @ W @ S
-    Ibm_d = Sd @ np.ascontiguousarray(X[3:]) + S @ np.ascontiguousarray(Xd[3:])
-    Jb = np.ascontiguousarray(J[:, :6])
-    G_d = Jd[:, 6:] - np.ascontiguousarray(Jd[:, :6]) @ X - Jb @ Xd
+    Ibm_d = np.zeros((3, n))
+    for i in range(3):
+        for c in range(n):
+            t = 0.0
+            for k in range(3):
+                t += -Sd[i, k] * base_map[3 + k, c] + S[i, k] * Y[3 + k, c]
+            Ibm_d[i, c] = t
+    G_d = np.empty((J.shape[0], n))
+    for r in range(J.shape[0]):
+        for c in range(n):
+            t = Jd[r, 6 + c]
+            for k in range(6):
+                t += Jd[r, k] * base_map[k, c] - J[r, k] * Y[k, c]
+            G_d[r, c] = t
     return Ibm_d, G_d

@@ -284,3 +284,28 @@ def _log_mu_slope(
         for r in range(Ibm_d.shape[0]):
             s += Ap[i, m + r] * Ibm_d[r, i]
     return s
+
+
+@kernel
+def _moved_placements(H: np.ndarray, G: np.ndarray, t: np.ndarray, eps: float) -> np.ndarray:
+    """The world-from-camera poses ``H`` (k, 4, 4) moved by ``eps`` along the camera twists
+    ``xi_k = G_k t`` (LOCAL, ``G`` (6k, n) the stacked generalized Jacobians): ``H_k exp(eps
+    xi_k^)`` with the exponential's series to second order (the rest is ``O(eps^3 |xi|^3)``,
+    below rounding for the ``eps`` of :mod:`reactionless.servo.mu_rate`)."""
+    k = H.shape[0]
+    out = np.empty((k, 4, 4))
+    X = np.zeros((4, 4))
+    for c in range(k):
+        xi = np.zeros(6)
+        for r in range(6):
+            s = 0.0
+            for j in range(t.shape[0]):
+                s += G[6 * c + r, j] * t[j]
+            xi[r] = eps * s
+        X[:, :] = 0.0  # the twist matrix [w^ v; 0 0], xi = [v; w]
+        X[0, 1], X[0, 2], X[1, 2] = -xi[5], xi[4], -xi[3]
+        X[1, 0], X[2, 0], X[2, 1] = xi[5], -xi[4], xi[3]
+        X[0, 3], X[1, 3], X[2, 3] = xi[0], xi[1], xi[2]
+        E = np.eye(4) + X + 0.5 * (X @ X)
+        out[c] = H[c] @ E
+    return out

@@ -24,10 +24,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from reactionless.robot.rates import momentum_rates
-from reactionless.servo.kernels import _log_mu_slope, _self_motion
+from reactionless.servo.kernels import _log_mu_slope, _moved_placements, _self_motion
 from reactionless.servo.system import EyeInHandSystem, SystemState
 
 __all__ = ["SelfMotion", "self_motion_slope", "VISION_EPS"]
@@ -58,11 +57,7 @@ def self_motion_slope(system: EyeInHandSystem, state: SystemState) -> SelfMotion
     v = rs.velocity(t)
     Ibm_d, G_d = momentum_rates(system.robot, rs, v)
     G = rs.generalized_stack
-    xi = G @ t  # the cameras' twists (camera frames) along the motion
-    H = rs.camera_placements
-    moved = np.array(
-        [H[k] @ pin.exp6(VISION_EPS * xi[6 * k : 6 * k + 6]).homogeneous for k in range(len(H))]
-    )
+    moved = _moved_placements(rs.camera_placements, G, t, VISION_EPS)
     moved.setflags(write=False)  # as RobotState.camera_placements: the same compiled kernel
     L0 = np.concatenate([o.L for o in state.observations])
     L_d = (system.interaction_rows(moved) - L0) / VISION_EPS
