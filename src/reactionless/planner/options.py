@@ -205,9 +205,10 @@ class PlannerOptions:
             one-sided difference, one more ``system.evaluate`` (a law evaluation) at every
             stage where the climb acts; ``"analytic"`` (``default``) from the law's QR factors,
             Pinocchio's rates of the momentum maps and one vision-only difference
-            (:func:`reactionless.servo.mu_rate.self_motion_slope`; mu-wall seed 0: 3,030 ->
-            1,9xx law evaluations). The two slopes agree to ~1e-7 relative, so the plans differ
-            only by rounding-level changes of the climb.
+            (:func:`reactionless.servo.mu_rate.self_motion_slope`; seed 0: mu-wall 3,030 ->
+            2,224 law evaluations, random-joints 3,130 -> 1,760, the same iterations). The
+            analytic slope agrees with a central difference to ~1e-7 relative (the one-sided
+            difference is ~1e-4 off), so the plans change only slightly.
         clearance_climb: band [m] of the self-motion that raises the clearance
             (:func:`reactionless.planner.steering.clearance_velocity`): while a checked pair of
             collision geometries is closer than ``min_clearance`` plus this, a motion in the
