@@ -121,7 +121,7 @@ def test_the_planner_climbs_without_evaluating_and_verify_recomputes_the_same_cl
         rrt = ImageSpaceRRT(system, replace(opts, climb_slope=slope))
         calls = []
         ev = rrt._eval
-        rrt._eval = lambda q, ev=ev: calls.append(1) or ev(q)  # type: ignore[method-assign]
+        rrt._eval = lambda q, ev=ev, calls=calls: calls.append(1) or ev(q)  # type: ignore[method-assign]
         res = rrt.plan(sc.q_init, sc.desired_features, seed=0)
         assert res.outcome.status == "success", res.outcome.reason
         counts[slope] = (len(calls), res.stats.law_evaluations)
