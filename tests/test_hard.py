@@ -473,7 +473,7 @@ def test_settle_brake_waits_until_the_faded_climb_is_at_rest():
 def test_law_evaluations_count_the_climbs_finite_differences():
     """With mu_min = 1.5e5 mu-wall-depth climbs from its start (mu = 2.54e5 < 2 mu_min): every
     system evaluation of the search, the climb's finite differences included, is in
-    ``law_evaluations`` (the root's is not)."""
+    ``law_evaluations`` (the root's is not). With ``climb_slope = "difference"``."""
     sc = load_scenario("hard/mu-wall-depth")
     system = sc.system()
     calls = 0
@@ -485,7 +485,10 @@ def test_law_evaluations_count_the_climbs_finite_differences():
         return evaluate(*args, **kwargs)
 
     system.evaluate = counted  # type: ignore[method-assign]
-    opts = replace(sc.options, substeps=1, settle=False, max_iterations=20, mu_min=1.5e5)
+    opts = replace(
+        sc.options, substeps=1, settle=False, max_iterations=20, mu_min=1.5e5,
+        climb_slope="difference",  # the analytic slope evaluates nothing (test_mu_rate.py)
+    )  # fmt: skip
     res = ImageSpaceRRT(system, opts).plan(sc.q_init, sc.desired_features, seed=0)
     assert res.stats.law_evaluations == calls - 1
     assert calls > 1 + 4 * res.stats.iterations  # 4 per RK4 step, and the climb's
