@@ -227,8 +227,8 @@ def _self_motion(
             J[i, c] = J1[i, c]
         for i in range(Ibm.shape[0]):
             A[m + i, c] = Ibm[i, c]
-    ok, Ap, _, _ = _qr_pinv(A, 0.0)
-    ok1, J1p, _, _ = _qr_pinv(J, 0.0)
+    ok, Ap, _, _ = _qr_pinv(A, 0.0, 0.0, 0.0, k)  # no guard, no truncation test
+    ok1, J1p, _, _ = _qr_pinv(J, 0.0, 0.0, 0.0, m)
     t = np.zeros(n)
     if not (ok and ok1) or k >= n:
         return False, t, Ap, J1p
