@@ -13,6 +13,7 @@ __all__ = ["PlannerOptions", "PRESETS", "DEFAULT_PRESET"]
 FeatureUpdate = Literal["measured", "integrated"]
 Integrator = Literal["rk4", "euler"]
 ClimbProfile = Literal["smooth", "sign"]
+ClimbSlope = Literal["analytic", "difference"]
 
 #: Named sets of option values (docs/planner.md, "Presets"); every other option keeps the
 #: dataclass default. ``paper`` is Algorithm 1 with the existing remedies (the dataclass defaults
@@ -25,6 +26,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "connect_steps": 500,
         "mu_climb": 0.3,
         "climb_profile": "smooth",
+        "climb_slope": "analytic",
         "clearance_climb": 0.08,
         "clearance_home_share": 0.5,
         "growth_exponent": 0.5,
@@ -36,6 +38,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "climb_wall_band": 0.3,
         "climb_wall_ramp": 0.1,
         "connect_repeat_radius": 0.05,
+        "connect_stall": 0.01,
         "drift_refine_order": 4.0,
         "drift_step_share": 0.015,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
@@ -183,6 +186,12 @@ class PlannerOptions:
             deterministic flow, so it would repeat the one that failed, and the iterations go
             to random extensions instead (:mod:`reactionless.planner.chains`; depth-opposite
             spent 2,990 of 3,000 iterations on ten such repeats). 0 disables it (both presets).
+        connect_stall: a connect chain stops once its distance to the goal fell by less than
+            this share of the distance over its last 10 steps (it has stalled; a stalled
+            filtered chain hands over to the speed-bounded one from the same start, as a
+            chain that stopped short does; :class:`reactionless.planner.chains.ChainProgress`:
+            ``hard/depth-opposite`` seeds 1 and 2 crept 16.5 -> 15.565 px over 440 steps
+            against the ``mu`` wall). In [0, 1); 0 disables it (``paper``; ``default``: 0.01).
         mu_climb: rate [rad/s] of the self-motion that raises ``mu`` (the one joint direction
             that changes neither the image nor the base attitude;
             :func:`reactionless.planner.steering.climb_velocity`), added to every extension
@@ -192,6 +201,15 @@ class PlannerOptions:
             configuration that fades out at a ridge of ``mu``; ``"sign"`` the earlier ramp with
             the sign of the gradient, which chatters at a ridge and makes the executed cubic
             Hermite rotate the base (:func:`reactionless.planner.steering.climb_velocity`).
+        climb_slope: how that climb finds the self-motion and the slope of ``mu`` along it:
+            ``"difference"`` (``paper``; plans written before the option) an SVD and a
+            one-sided difference, one more ``system.evaluate`` (a law evaluation) at every
+            stage where the climb acts; ``"analytic"`` (``default``) from the law's QR factors,
+            Pinocchio's rates of the momentum maps and one vision-only difference
+            (:func:`reactionless.servo.mu_rate.self_motion_slope`; seed 0: mu-wall 3,030 ->
+            2,224 law evaluations, random-joints 3,130 -> 1,760, the same iterations). The
+            analytic slope agrees with a central difference to ~1e-7 relative (the one-sided
+            difference is ~1e-4 off), so the plans change only slightly.
         clearance_climb: band [m] of the self-motion that raises the clearance
             (:func:`reactionless.planner.steering.clearance_velocity`): while a checked pair of
             collision geometries is closer than ``min_clearance`` plus this, a motion in the
@@ -280,12 +298,14 @@ class PlannerOptions:
     growth_exponent: float = 0.0
     connect_steps: int = 0
     connect_repeat_radius: float = 0.0
+    connect_stall: float = 0.0
     mu_drop_limit: float = 0.0
     mu_drop_regrowth: float = 0.0
     climb_wall_band: float = 0.0
     climb_wall_ramp: float = 0.0
     mu_climb: float = 0.0
     climb_profile: ClimbProfile = "smooth"
+    climb_slope: ClimbSlope = "difference"
     clearance_climb: float = 0.0
     clearance_home_share: float = 0.0
     drift_tolerance: float = 5e-10
@@ -335,25 +355,23 @@ class PlannerOptions:
             "expected a number > 0 [rad/s], a list of them (one per joint), or none",
         )
         need(
-            _num(self.mu_min) and math.isfinite(self.mu_min) and self.mu_min >= 0,
+            _nonneg(self.mu_min),
             "mu_min",
             "expected a finite number >= 0",
         )
         need(
-            _num(self.joint_margin) and math.isfinite(self.joint_margin) and self.joint_margin >= 0,
+            _nonneg(self.joint_margin),
             "joint_margin",
             "expected >= 0 [rad]",
         )
         need(isinstance(self.collision_check, bool), "collision_check", "expected true/false")
         need(
-            _num(self.min_clearance)
-            and math.isfinite(self.min_clearance)
-            and self.min_clearance >= 0,
+            _nonneg(self.min_clearance),
             "min_clearance",
             "expected a finite number >= 0 [m]",
         )
         need(
-            _num(self.image_margin) and math.isfinite(self.image_margin) and self.image_margin >= 0,
+            _nonneg(self.image_margin),
             "image_margin",
             "expected >= 0 [px]",
         )
@@ -384,36 +402,28 @@ class PlannerOptions:
             "expected an integer >= 0",
         )
         need(
-            _num(self.settle_gain) and math.isfinite(self.settle_gain) and self.settle_gain >= 0,
+            _nonneg(self.settle_gain),
             "settle_gain",
             "expected a finite number >= 0 [1/s] (0: the gain)",
         )
         need(isinstance(self.settle_brake, bool), "settle_brake", "expected true/false")
         need(
-            _num(self.settle_view_band)
-            and math.isfinite(self.settle_view_band)
-            and self.settle_view_band >= 0,
+            _nonneg(self.settle_view_band),
             "settle_view_band",
             "expected a finite number >= 0 [px] (0: off)",
         )
         need(
-            _num(self.max_joint_rate)
-            and math.isfinite(self.max_joint_rate)
-            and self.max_joint_rate >= 0,
+            _nonneg(self.max_joint_rate),
             "max_joint_rate",
             "expected a finite number >= 0 [rad/s]",
         )
         need(
-            _num(self.growth_exponent)
-            and math.isfinite(self.growth_exponent)
-            and self.growth_exponent >= 0,
+            _nonneg(self.growth_exponent),
             "growth_exponent",
             "expected a finite number >= 0",
         )
         need(
-            _num(self.mu_drop_limit)
-            and math.isfinite(self.mu_drop_limit)
-            and self.mu_drop_limit >= 0,
+            _nonneg(self.mu_drop_limit),
             "mu_drop_limit",
             "expected a finite number >= 0",
         )
@@ -439,7 +449,7 @@ class PlannerOptions:
             "expected a number in [0, 1) (a fraction of mu_min; 0: the linear floor)",
         )
         need(
-            _num(self.mu_climb) and math.isfinite(self.mu_climb) and self.mu_climb >= 0,
+            _nonneg(self.mu_climb),
             "mu_climb",
             "expected a finite number >= 0 [rad/s]",
         )
@@ -449,9 +459,12 @@ class PlannerOptions:
             'expected "smooth" or "sign"',
         )
         need(
-            _num(self.clearance_climb)
-            and math.isfinite(self.clearance_climb)
-            and self.clearance_climb >= 0,
+            self.climb_slope in ("analytic", "difference"),
+            "climb_slope",
+            'expected "analytic" or "difference"',
+        )
+        need(
+            _nonneg(self.clearance_climb),
             "clearance_climb",
             "expected a finite number >= 0 [m] (0: off)",
         )
@@ -471,16 +484,17 @@ class PlannerOptions:
             "expected an integer >= 0",
         )
         need(
-            _num(self.connect_repeat_radius)
-            and math.isfinite(self.connect_repeat_radius)
-            and self.connect_repeat_radius >= 0,
+            _nonneg(self.connect_repeat_radius),
             "connect_repeat_radius",
             "expected a finite number >= 0 [rad] (0: off)",
         )
         need(
-            _num(self.drift_tolerance)
-            and math.isfinite(self.drift_tolerance)
-            and self.drift_tolerance >= 0,
+            _num(self.connect_stall) and 0 <= self.connect_stall < 1,
+            "connect_stall",
+            "expected a number in [0, 1) (0: off)",
+        )
+        need(
+            _nonneg(self.drift_tolerance),
             "drift_tolerance",
             "expected a finite number >= 0 [rad] (0: off)",
         )
@@ -497,16 +511,12 @@ class PlannerOptions:
             "expected 0 (doubling) or a finite number >= 1",
         )
         need(
-            _num(self.drift_step_share)
-            and math.isfinite(self.drift_step_share)
-            and self.drift_step_share >= 0,
+            _nonneg(self.drift_step_share),
             "drift_step_share",
             "expected a finite number >= 0 (a share of drift_tolerance; 0: off)",
         )
         need(
-            _num(self.max_edge_rotation)
-            and math.isfinite(self.max_edge_rotation)
-            and self.max_edge_rotation >= 0,
+            _nonneg(self.max_edge_rotation),
             "max_edge_rotation",
             "expected a finite number >= 0 (0: off)",
         )
@@ -572,3 +582,8 @@ def _num(v: object) -> bool:
 
 def _pos(v: object) -> bool:
     return _num(v) and math.isfinite(v) and v > 0  # type: ignore[arg-type,operator]
+
+
+def _nonneg(v: object) -> bool:
+    """A finite number >= 0."""
+    return _num(v) and math.isfinite(v) and v >= 0  # type: ignore[arg-type,operator]

@@ -13,17 +13,18 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
 from reactionless.errors import ReactionlessError
-from reactionless.planner.chains import ChainMemory
+from reactionless.planner.chains import ChainMemory, ChainProgress
 from reactionless.planner.constraints import Constraints
 from reactionless.planner.criteria import ParentSelector
 from reactionless.planner.drift_speed import drift_bound
 from reactionless.planner.extension import Extension, Step, integrate_step
 from reactionless.planner.goals import SettleRetry
+from reactionless.planner.layout import lay_out
 from reactionless.planner.local_planner import local_plan
 from reactionless.planner.options import PlannerOptions
 from reactionless.planner.refine import path_drift, refine_path, replay_path
@@ -45,7 +46,7 @@ from reactionless.planner.steering import (
     view_velocity,
 )
 from reactionless.planner.tree import Tree, drop_bound, rate_growth
-from reactionless.servo import EyeInHandSystem, SystemState, reactionless_velocity
+from reactionless.servo import EyeInHandSystem, SystemState
 from reactionless.vision import feature_scale
 
 __all__ = [
@@ -274,6 +275,7 @@ class ImageSpaceRRT:
             st,
             *(self._S, self._z_d, o.mu_climb, o.mu_min, o.climb_profile, self._eval),
             *(o.climb_wall_band, o.climb_wall_ramp),
+            o.climb_slope,
         )
         band = (o.clearance_climb, o.min_clearance, o.clearance_home_share)
         clear = clearance_velocity(self.constraints.collision, st, self._S, self._z_d, *band)
@@ -393,6 +395,7 @@ class ImageSpaceRRT:
         used = 0
         first = True
         start, n0 = node, tree.size  # the chain: start, then the nodes from n0 on
+        progress = ChainProgress(self.options.connect_stall, d)
         while used < steps and d >= self.options.radius:
             # the start node may host one chain per mode; chain nodes one goal extension each
             if not first and limit > 0 and tree.goal_ext[node] >= limit:
@@ -412,6 +415,8 @@ class ImageSpaceRRT:
             if d_new >= d:  # kept in the tree, but the chain stops
                 break
             node, d = ext.node, d_new
+            if progress.stalled(d):  # option connect_stall: the last steps gained too little
+                break
         if d >= self.options.radius and self._chains.active:  # connect_repeat_radius
             self._chains.record(tree.q[[start, *range(n0, tree.size)]], mode)
         return node, d, used
@@ -501,54 +506,8 @@ class ImageSpaceRRT:
 
     # -- results --------------------------------------------------------------------------------
     def _trajectory(self, tree: Tree, last: int, S: np.ndarray, settle_steps: int) -> Trajectory:
-        """Backtrack to the root and lay out the samples. With substeps, each edge emits the
-        substeps kept when it was integrated (``plan``'s ``_substeps``)."""
-        path = tree.path_to(last)
-        n = self.options.substeps
-        robot = self.system.robot
-        qs, vs, ves, zdots, mus = (
-            [tree.q[path[0]].copy()],
-            [np.zeros(robot.nv)],
-            [np.zeros(robot.nv)],
-            [tree.zdot[path[0]]],
-            [tree.mu[path[0]]],
-        )
-        for row in range(1, len(path)):
-            i, p = path[row], tree.parent[path[row]]
-            sdot = tree.zdot[i] / S
-            steps: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, float | None]]
-            climb = tree.climb[p] if self._climbs else None
-            if n == 1 and int(i) not in self._viewed:
-                v = reactionless_velocity(tree.J_r[p], tree.B_r[p], sdot)
-                v = v if climb is None else v + climb
-                if self.options.integrator == "euler":
-                    v_end = v
-                else:
-                    v_end = reactionless_velocity(tree.J_r[i], tree.B_r[i], sdot)
-                    if climb is not None:
-                        v_end = v_end + tree.climb[i]
-                steps = [(tree.q[i], v, v_end, None)]
-            else:  # the substeps kept at the extension (or by the drift refinement's replay)
-                steps = self._substeps[int(i)]
-            for q, v, v_end, mu in steps:
-                qs.append(np.array(q))
-                vs.append(v)
-                ves.append(v_end)
-                zdots.append(tree.zdot[i])
-                mus.append(tree.mu[i] if mu is None else mu)  # a kept last row: the node's mu
-        q = np.array(qs)
-        N = len(q)
-        features = self.system.features_along(q)
-        return Trajectory(
-            time=np.arange(N) * (self.options.dt / n),
-            q=q,
-            v=np.array(vs),
-            features=features,
-            feature_velocities=np.array(zdots) / S,
-            mu=np.array(mus),
-            settle_from=N - settle_steps * n,
-            v_end=np.array(ves),
-        )
+        """The found path as the plan's samples (:func:`reactionless.planner.layout.lay_out`)."""
+        return lay_out(self, tree, last, S, settle_steps)
 
     def _refine(self, tree: Tree, last: int, S: np.ndarray, settle: int, traj, estimate, ok):
         """The drift refinement of a successful (``ok``) or unsettled path (option
