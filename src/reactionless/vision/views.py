@@ -178,18 +178,7 @@ class Views:
             if alpha_refs is None
             else np.array([math.nan if r is None else r for r in alpha_refs], dtype=float)
         )
-        values, L, P, px, info = _observe(
-            np.ascontiguousarray(H, dtype=float),
-            self._corners,
-            self._ks,
-            self._planes,
-            self._intr,
-            self._hi,
-            self._orient,
-            self._corner,
-            refs,
-            self.m,
-        )
+        values, L, P, px, info = self._observe(H, refs)
         obs = []
         rows = info.tolist()
         for c, (a, b) in enumerate(self._bounds):
@@ -215,6 +204,11 @@ class Views:
     def interaction_rows(self, H: np.ndarray) -> np.ndarray:
         """Only the stacked interaction rows ``L`` (m, 6) of :meth:`observe_placements` at the
         poses ``H`` (C, 4, 4) (no :class:`Observation` is built)."""
+        return self._observe(H, self._no_refs)[1]
+
+    def _observe(self, H: np.ndarray, refs: np.ndarray):
+        """The compiled kernel ``vision.kernels._observe`` at the poses ``H`` (C, 4, 4) with the
+        orientation references ``refs`` (C,) [rad] (NaN: none): ``(values, L, P, px, info)``."""
         return _observe(
             np.ascontiguousarray(H, dtype=float),
             self._corners,
@@ -224,9 +218,9 @@ class Views:
             self._hi,
             self._orient,
             self._corner,
-            self._no_refs,
+            refs,
             self.m,
-        )[1]
+        )
 
 
 def observe(
