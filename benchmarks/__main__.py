@@ -4,6 +4,7 @@
     python -m benchmarks --quick    # a smoke run on tiny budgets (used by the tests)
     python -m benchmarks --peers    # OMPL's control planners beside ours (benchmarks/peers.py)
     python -m benchmarks --ratio    # only the per-evaluation ratio target (floor + symmetric 6)
+    python -m benchmarks --hard     # only the hard suite's medians (--hard-seeds, default 3)
 
 Everything is measured in one run on one machine; medians of repeats. Speed is never asserted
 in the unit tests: this command reports it, with the targets met or not (issue 13): planner
@@ -484,6 +485,25 @@ def ratio_only(seeds: int, quick: bool, js: str | None) -> int:
     return 0
 
 
+def hard_only(seeds: int, js: str | None) -> int:
+    """The hard suite alone (``--hard``), measured as the full run measures it
+    (:func:`hard_suite`): prints its table and the rows over the 2 s target."""
+    res = {"machine": machine(), "hard_suite": hard_suite(seeds)}
+    res["load_end"] = " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    if js:
+        Path(js).write_text(json.dumps(res, indent=1))
+    print("\n".join(_plan_table(res["hard_suite"])))
+    over = {k: v["plan_time_s_median"] for k, v in res["hard_suite"].items()}
+    over = {k: t for k, t in over.items() if t > 2.0}
+    print(
+        f"median <= 2 s on {len(res['hard_suite']) - len(over)} of {len(res['hard_suite'])} "
+        f"scenarios ({seeds} seeds; load {res['machine']['load']} at the start, "
+        f"{res['load_end']} at the end)"
+        + ("; over: " + ", ".join(f"{k} {t:.2f} s" for k, t in over.items()) if over else "")
+    )
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if "--peers" in argv:  # OMPL's planners beside ours (benchmarks/peers.py)
@@ -516,8 +536,16 @@ def main(argv: list[str] | None = None) -> int:
         "preset over --seeds seeds, measured as the full run measures them; prints the ratio, "
         "writes --json only when given and no Markdown",
     )
+    ap.add_argument(
+        "--hard",
+        action="store_true",
+        help="only the hard suite over --hard-seeds seeds, measured as the full run measures it; "
+        "prints its table, writes --json only when given and no Markdown",
+    )
     args = ap.parse_args(argv)
     q = args.quick
+    if args.hard:
+        return hard_only(1 if q else max(args.hard_seeds, 1), args.json)
     seeds = 1 if q else args.seeds
     if args.ratio:
         return ratio_only(seeds, q, args.json)
