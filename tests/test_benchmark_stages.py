@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-from benchmarks.stages import GLUE, StageProfiler
+import sys
+from pathlib import Path
+
+# the benchmarks are a folder of the repository, not of the installed package
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.stages import GLUE, StageProfiler  # noqa: E402
 
 
 class Clock:
