@@ -68,10 +68,16 @@ def test_chains_that_would_repeat_a_failed_one_are_not_run(monkeypatch):
     node (near the root) runs the same chain again, with it that chain is not started and the
     iterations go to random extensions (500 iterations: 2 random extensions without the rule,
     30 with it). Without ``connect_stall`` (which stops the filtered chain that creeps
-    against the mu wall and so changes the iterations left to random extensions)."""
+    against the mu wall and so changes the iterations left to random extensions) and without
+    ``connect_handover`` (with it the first pair of chains reaches the goal)."""
     sc = load_scenario("hard/depth-opposite")
     opts = replace(
-        sc.options, max_iterations=500, settle=False, connect_repeat_radius=0.0, connect_stall=0.0
+        sc.options,
+        max_iterations=500,
+        settle=False,
+        connect_repeat_radius=0.0,
+        connect_stall=0.0,
+        connect_handover=False,  # which avoids the long speed-bounded chain
     )
     off, calls_off = _chain_steps(monkeypatch, opts, sc, 1)
     on, calls_on = _chain_steps(monkeypatch, replace(opts, connect_repeat_radius=0.05), sc, 1)
@@ -116,9 +122,9 @@ def test_a_chain_creeping_against_the_mu_wall_is_stopped(monkeypatch):
     px in 60 steps and then creeps to 15.565 px in the 440 steps left of its 500 while ``mu``
     falls to ``mu_min``; stopped once it stalls (86 steps), the iterations go to random
     extensions and a chain from a new node reaches the goal radius at iteration 559 (973
-    iterations without the rule)."""
+    iterations without the rule). Without ``connect_handover``, which reaches the goal first."""
     sc = load_scenario("hard/depth-opposite")
-    opts = replace(sc.options, max_iterations=700, settle=False)
+    opts = replace(sc.options, max_iterations=700, settle=False, connect_handover=False)
     assert opts.connect_stall == 0.01
     on, calls_on = _chain_steps(monkeypatch, opts, sc, 1)
     off, calls_off = _chain_steps(monkeypatch, replace(opts, connect_stall=0.0), sc, 1)
@@ -126,3 +132,57 @@ def test_a_chain_creeping_against_the_mu_wall_is_stopped(monkeypatch):
     assert max(n for m, n in calls_on if m == "filter") < 150
     assert on.outcome.status == "success" and on.stats.iterations < 600
     assert off.outcome.status == "failure"
+
+
+# -- option connect_handover (planner/rrt.py) -----------------------------------------------------
+def _chain_starts(monkeypatch, opts, sc, seed):
+    """Plan and return every connect chain as (mode, start node, steps used, last node)."""
+    calls = []
+    original = _CONNECT
+
+    def spy(self, tree, node, d, z_d, S, rej, steps, mode="filter"):
+        out = original(self, tree, node, d, z_d, S, rej, steps, mode)
+        calls.append((mode, node, out[2], out[0]))
+        return out
+
+    monkeypatch.setattr(ImageSpaceRRT, "_connect", spy)
+    res = ImageSpaceRRT(sc.system(), opts).plan(sc.q_init, sc.desired_features, seed=seed)
+    return res, calls
+
+
+def test_connect_handover_is_validated_on_in_default_and_off_in_paper():
+    assert PlannerOptions.from_preset("default").connect_handover is True
+    assert PlannerOptions.from_preset("paper").connect_handover is False
+    for bad in (1, "true", None):
+        with pytest.raises(OptionsError, match="connect_handover"):
+            PlannerOptions(connect_handover=bad)  # type: ignore[arg-type]
+
+
+def test_the_speed_bounded_chain_continues_from_where_the_filtered_one_stopped(monkeypatch):
+    """depth-opposite seed 0 (default preset): the first node's filtered chain stops gaining 38
+    px from the goal after 33 steps; the speed-bounded chain from there reaches the radius in
+    ~155 steps (iteration 188). From the first node instead it turns arm 1's roll joint
+    3.1 rad into its limit (288 steps) and stops 20 px away."""
+    sc = load_scenario("hard/depth-opposite")
+    opts = replace(sc.options, max_iterations=400, settle=False)
+    assert opts.connect_handover
+    on, calls_on = _chain_starts(monkeypatch, opts, sc, 0)
+    off, calls_off = _chain_starts(monkeypatch, replace(opts, connect_handover=False), sc, 0)
+    (m1, start, n1, end), (m2, start2, _, _) = calls_on[:2]
+    assert (m1, m2) == ("filter", "scale") and 20 < n1 < 50
+    assert start2 == end != start  # the filtered chain's last node
+    assert on.outcome.status == "success" and on.stats.iterations < 250
+    assert calls_off[:1] == calls_on[:1] and calls_off[1][:2] == ("scale", start)
+    assert calls_off[1][2] > 250 and off.stats.best_distance > 1.0  # the roll-joint limit
+
+
+def test_after_a_rejected_step_the_speed_bounded_chain_starts_at_the_chain_start(monkeypatch):
+    """border-both seed 0: the first filtered chain ends at a rejected step (the drift check)
+    67 px from the goal; from its end the speed-bounded chain would meet the same constraint
+    (it stalls 10 steps later: 112 more evaluations to the goal), so it starts at the start."""
+    sc = load_scenario("hard/border-both")
+    opts = replace(sc.options, max_iterations=60, settle=False)
+    res, calls = _chain_starts(monkeypatch, opts, sc, 0)
+    (m1, start, n1, end), (m2, start2, _, _) = calls[:2]
+    assert (m1, m2) == ("filter", "scale") and n1 > 20 and end != start
+    assert start2 == start and res.stats.rejections["drift"] >= 1

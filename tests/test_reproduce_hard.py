@@ -32,6 +32,7 @@ CHANGES = {
     "climb_wall_ramp",
     "connect_repeat_radius",
     "connect_stall",
+    "connect_handover",
     "settle_retries",
     "drift_refine_order",
     "drift_step_share",

@@ -33,6 +33,7 @@ ABLATIONS = (
     ("no_connect_repeat", "repeated chains run (`connect_repeat_radius = 0`)"),
     ("no_settle_retry", "no settling retry (`settle_retries = 0`)"),
     ("no_connect_stall", "creeping chains run (`connect_stall = 0`)"),
+    ("no_handover", "speed-bounded chain from the start (`connect_handover = false`)"),
     ("difference_slope", 'climb slope by difference (`climb_slope = "difference"`)'),
     ("paper_gain", "paper gain (`gain = 0.4`)"),
     ("paper", "`paper` preset"),

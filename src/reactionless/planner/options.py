@@ -39,6 +39,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "climb_wall_ramp": 0.1,
         "connect_repeat_radius": 0.05,
         "connect_stall": 0.01,
+        "connect_handover": True,
         "drift_refine_order": 4.0,
         "drift_step_share": 0.015,
         "substeps": 2,  # RK4 at gain 1: executed drift 1.3e-8 rad (1), 7.8e-10 (2), roll15-one
@@ -192,6 +193,10 @@ class PlannerOptions:
             chain that stopped short does; :class:`reactionless.planner.chains.ChainProgress`:
             ``hard/depth-opposite`` seeds 1 and 2 crept 16.5 -> 15.565 px over 440 steps
             against the ``mu`` wall). In [0, 1); 0 disables it (``paper``; ``default``: 0.01).
+        connect_handover: the speed-bounded chain starts where a filtered chain that stopped
+            gaining ended (not at a rejected step) instead of at its start (``hard/depth-opposite``:
+            the start's chain turned a roll joint 3.1 rad into its limit, 2,300 evaluations;
+            docs/planner.md). ``default`` on, ``paper`` off.
         mu_climb: rate [rad/s] of the self-motion that raises ``mu`` (the one joint direction
             that changes neither the image nor the base attitude;
             :func:`reactionless.planner.steering.climb_velocity`), added to every extension
@@ -299,6 +304,7 @@ class PlannerOptions:
     connect_steps: int = 0
     connect_repeat_radius: float = 0.0
     connect_stall: float = 0.0
+    connect_handover: bool = False
     mu_drop_limit: float = 0.0
     mu_drop_regrowth: float = 0.0
     climb_wall_band: float = 0.0
@@ -407,6 +413,7 @@ class PlannerOptions:
             "expected a finite number >= 0 [1/s] (0: the gain)",
         )
         need(isinstance(self.settle_brake, bool), "settle_brake", "expected true/false")
+        need(isinstance(self.connect_handover, bool), "connect_handover", "expected true/false")
         need(
             _nonneg(self.settle_view_band),
             "settle_view_band",

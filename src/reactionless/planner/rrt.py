@@ -217,10 +217,13 @@ class ImageSpaceRRT:
             d = float(np.linalg.norm(tree.z[node] - z_d))
             if o.connect_steps > 0 and d >= o.radius:
                 steps = min(o.connect_steps, o.max_iterations - it)
-                start, d0 = node, d
+                start, d0, r0 = node, d, sum(rej.values())
                 node, d, used = self._connect(tree, start, d0, z_d, S, rej, steps)
                 if d >= o.radius and o.max_joint_rate > 0 and used < steps and not self._cut:
-                    # the filtered chain stalled: the same start with the speed-bounded law
+                    # the filtered chain stalled: the speed-bounded law from the same start, or
+                    # from its end if no step was rejected there (option connect_handover)
+                    if o.connect_handover and sum(rej.values()) == r0:
+                        start, d0 = node, d
                     node2, d2, used2 = self._connect(
                         tree, start, d0, z_d, S, rej, steps - used, "scale"
                     )
