@@ -105,7 +105,8 @@ def test_hard_roll_planned_over_two_seeds(roll):
 
 def test_speed_bounded_chain_crosses_the_mu_wall():
     """mu-wall: the filtered chain stalls against mu_min 12 px from the goal; the
-    speed-bounded chain from the same node keeps the straight image path and gets there."""
+    speed-bounded chain keeps the straight image path and gets there (seed 0: from the filtered
+    chain's end, 26 px away, with ``connect_handover``; from the same start node without)."""
     sc = load_scenario("hard/mu-wall")
     res = ImageSpaceRRT(sc.system(), replace(sc.options, max_iterations=600)).plan(
         sc.q_init, sc.desired_features, seed=0
